@@ -1,0 +1,57 @@
+# One executable per test file (tests/<stage>/test_<header>.cpp mirrors include/deepsig/),
+# discovered by glob so adding a test file needs no CMake edit.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+file(GLOB_RECURSE DEEPSIG_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp")
+
+# Where tests find the sample data shipped in the repo, and the larger corpus (optional).
+set(DEEPSIG_SAMPLE_DIR "${PROJECT_SOURCE_DIR}/data")
+set(DEEPSIG_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+foreach(src IN LISTS DEEPSIG_TEST_SOURCES)
+  get_filename_component(name ${src} NAME_WE)
+  get_filename_component(dir ${src} DIRECTORY)
+  get_filename_component(stage ${dir} NAME)
+  set(target ${stage}_${name})
+  add_executable(${target} ${src})
+  target_link_libraries(${target} PRIVATE deepsig::deepsig GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${target} PRIVATE
+    DEEPSIG_ENABLE_ASSERTS=1
+    DEEPSIG_SAMPLE_DIR="${DEEPSIG_SAMPLE_DIR}"
+    DEEPSIG_TEST_DATA_DIR="${DEEPSIG_TEST_DATA_DIR}"
+    DEEPSIG_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  if(TARGET example_deepsig)
+    target_compile_definitions(${target} PRIVATE DEEPSIG_CLI_PATH="$<TARGET_FILE:example_deepsig>")
+    add_dependencies(${target} example_deepsig)
+  endif()
+  if(TARGET example_custom_layout)
+    target_compile_definitions(${target} PRIVATE DEEPSIG_CUSTOM_LAYOUT_PATH="$<TARGET_FILE:example_custom_layout>")
+    add_dependencies(${target} example_custom_layout)
+  endif()
+  deepsig_target_defaults(${target})
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "DEEPSIG_TEST_TMP_DIR=${CMAKE_CURRENT_BINARY_DIR}/tmp")
+endforeach()
+file(MAKE_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/tmp")
+
+# The ODR test: two translation units that both include everything, linked together.
+add_executable(odr_test odr/odr_a.cpp odr/odr_b.cpp)
+target_link_libraries(odr_test PRIVATE deepsig::deepsig GTest::gtest GTest::gtest_main)
+deepsig_target_defaults(odr_test)
+gtest_discover_tests(odr_test)
+
+# Consumer tests: a tiny project that uses deepsig through add_subdirectory, and one that
+# uses the installed package through find_package(deepsig CONFIG REQUIRED).
+set(_consumer_src "${CMAKE_CURRENT_SOURCE_DIR}/consumer")
+add_test(NAME consumer_add_subdirectory
+  COMMAND ${CMAKE_COMMAND} -DMODE=add_subdirectory -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DCONSUMER_DIR=${_consumer_src} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_subdir
+          -DCXX=${CMAKE_CXX_COMPILER} -DGENERATOR=${CMAKE_GENERATOR}
+          -P ${_consumer_src}/run_consumer.cmake)
+add_test(NAME consumer_find_package
+  COMMAND ${CMAKE_COMMAND} -DMODE=find_package -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DCONSUMER_DIR=${_consumer_src} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_pkg
+          -DCXX=${CMAKE_CXX_COMPILER} -DGENERATOR=${CMAKE_GENERATOR}
+          -P ${_consumer_src}/run_consumer.cmake)
+set_tests_properties(consumer_add_subdirectory consumer_find_package PROPERTIES TIMEOUT 600)

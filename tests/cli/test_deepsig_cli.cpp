@@ -1,0 +1,113 @@
+// Drives the `deepsig` example program the way a user does, on the sample data in data/.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#ifndef DEEPSIG_CLI_PATH
+#error "tests/cli needs the deepsig example (DEEPSIG_BUILD_EXAMPLES=ON)"
+#endif
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Run {
+  int status = -1;
+  std::string out;
+  std::string err;
+};
+
+fs::path tmp_dir(const std::string& name) {
+  fs::path p = fs::path(DEEPSIG_TEST_TMP_DIR) / ("cli-" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Runs `deepsig ARGS` with stdout and stderr captured separately.
+Run run(const std::string& args, const fs::path& dir) {
+  const fs::path out = dir / "stdout.txt";
+  const fs::path err = dir / "stderr.txt";
+  const std::string cmd = std::string("\"") + DEEPSIG_CLI_PATH + "\" " + args + " >\"" + out.string() +
+                          "\" 2>\"" + err.string() + "\"";
+  Run r;
+  const int raw = std::system(cmd.c_str());
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+std::string sample(const std::string& rel) { return std::string("\"") + DEEPSIG_SAMPLE_DIR + "/" + rel + "\""; }
+
+}  // namespace
+
+TEST(Cli, InfoFindsTheAsfAndReportsTheClip) {
+  const auto dir = tmp_dir("info");
+  const Run r = run("info " + sample("cmu/amc/02_01.amc"), dir);
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("amc, 343 frames at 120 fps (2.86 s), 31 bones, 62 DOFs"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("02.asf"), std::string::npos) << r.out;
+}
+
+TEST(Cli, InfoJsonHasTheDocumentedKeys) {
+  const auto dir = tmp_dir("json");
+  const Run r = run("info --json " + sample("cmu/amc/02_01.amc") + " " + sample("cmu/bvh/01_01.bvh") + " " +
+                        sample("hdm05/amc/HDM_bd_squat1Reps_001_120.amc"),
+                    dir);
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out.front(), '[');
+  EXPECT_NE(r.out.find("\"format\": \"amc\", \"frames\": 343, \"fps\": 120, \"bones\": 31, \"dofs\": 62"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("\"format\": \"bvh\", \"frames\": 2752, \"fps\": 120"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("HDM_bd.asf"), std::string::npos) << r.out;
+  for (const char* key : {"\"file\"", "\"format\"", "\"frames\"", "\"fps\"", "\"bones\"", "\"dofs\""}) {
+    EXPECT_NE(r.out.find(key), std::string::npos) << key;
+  }
+}
+
+TEST(Cli, BadFileReportsPositionKeepsGoingAndExitsTwo) {
+  const auto dir = tmp_dir("bad");
+  {
+    std::ofstream bad(dir / "bad.bvh", std::ios::binary);
+    bad << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 5 Xposition Yposition Zposition Zrotation Yrotation\n}\n";
+  }
+  const Run r = run("info \"" + (dir / "bad.bvh").string() + "\" " + sample("cmu/amc/09_06.amc"), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("bad.bvh:5:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(": error: "), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("09_06.amc: amc, 141 frames"), std::string::npos) << r.out;
+}
+
+TEST(Cli, ConvertAmcToBvhAndBack) {
+  const auto dir = tmp_dir("convert");
+  const std::string bvh = "\"" + (dir / "02_01.bvh").string() + "\"";
+  const std::string amc = "\"" + (dir / "02_01_back.amc").string() + "\"";
+  Run r = run("convert " + sample("cmu/amc/02_01.amc") + " " + bvh, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = run("convert " + bvh + " " + amc, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "02_01_back.asf"));
+  r = run("info " + bvh + " " + amc, dir);
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("02_01.bvh: bvh, 343 frames at 120 fps"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("02_01_back.amc: amc, 343 frames at 120 fps"), std::string::npos) << r.out;
+}
+
+TEST(Cli, UsageErrorsExitOne) {
+  const auto dir = tmp_dir("usage");
+  EXPECT_EQ(run("", dir).status, 1);
+  EXPECT_EQ(run("frobnicate x", dir).status, 1);
+  EXPECT_EQ(run("info --fps -3 x.amc", dir).status, 1);
+}
