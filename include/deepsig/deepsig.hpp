@@ -1,10 +1,38 @@
-// deepsig: the umbrella header. Includes every public header of the library.
+// deepsig: the umbrella header. Includes every public header of the library, stage by stage.
 #pragma once
 
 #include "deepsig/config.hpp"
 #include "deepsig/error.hpp"
-#include "deepsig/io/file.hpp"
-#include "deepsig/io/text.hpp"
+
+// math
+#include "deepsig/math/gemm.hpp"
+#include "deepsig/math/matrix.hpp"
+#include "deepsig/math/random.hpp"
 #include "deepsig/math/vec.hpp"
+
+// motion
+#include "deepsig/motion/cmu_layout.hpp"
+#include "deepsig/motion/convert.hpp"
+#include "deepsig/motion/fk.hpp"
+#include "deepsig/motion/layout.hpp"
 #include "deepsig/motion/motion.hpp"
 #include "deepsig/motion/skeleton.hpp"
+
+// io
+#include "deepsig/io/amc.hpp"
+#include "deepsig/io/asf.hpp"
+#include "deepsig/io/binary.hpp"
+#include "deepsig/io/bvh.hpp"
+#include "deepsig/io/file.hpp"
+#include "deepsig/io/text.hpp"
+
+// learn
+#include "deepsig/learn/encoder.hpp"
+#include "deepsig/learn/model_io.hpp"
+#include "deepsig/learn/rbm.hpp"
+#include "deepsig/learn/stack.hpp"
+#include "deepsig/learn/standardize.hpp"
+#include "deepsig/learn/units.hpp"
+
+// index
+#include "deepsig/index/signature.hpp"

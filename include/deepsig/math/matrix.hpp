@@ -50,7 +50,9 @@ class MatrixView {
   constexpr MatrixView(Scalar* data, std::size_t rows, std::size_t cols, std::size_t stride) noexcept
       : data_(data), rows_(rows), cols_(cols), stride_(stride) {
     DEEPSIG_ASSERT(stride >= cols);
-    DEEPSIG_ASSERT(data != nullptr || rows == 0 || cols == 0);
+    // (GCC 12 cannot compare the address of a temporary's member with nullptr in a
+    // constant expression, so the null check is a run-time check only.)
+    if (!std::is_constant_evaluated()) DEEPSIG_ASSERT(data != nullptr || rows == 0 || cols == 0);
   }
 
   [[nodiscard]] constexpr std::size_t rows() const noexcept { return rows_; }
@@ -231,6 +233,36 @@ class FixedMatrix {
   std::array<Scalar, Rows * Cols> data_{};
 };
 
+// ---- what the convenience overloads accept -------------------------------------------------
+
+namespace detail {
+template <class T>
+struct IsMatrixView : std::false_type {};
+template <class S>
+struct IsMatrixView<MatrixView<S>> : std::true_type {};
+}  // namespace detail
+
+/// Anything with a `value_type` that converts to a read-only view of it, except a read-only
+/// view itself: a mutable MatrixView, a Matrix, a FixedMatrix. The reductions and products
+/// accept these through forwarding overloads, so `squared_norm(m)` works for all of them.
+template <class T>
+concept ReadableMatrix = requires { typename std::remove_cvref_t<T>::value_type; } &&
+    !std::is_same_v<std::remove_cvref_t<T>, MatrixView<const typename std::remove_cvref_t<T>::value_type>> &&
+    std::is_convertible_v<const std::remove_cvref_t<T>&, MatrixView<const typename std::remove_cvref_t<T>::value_type>>;
+
+/// A non-const owning matrix (Matrix, FixedMatrix, or a user type with the same
+/// conversions) passed as an lvalue where a mutable view is expected. Views themselves are
+/// excluded: they take the primary overloads.
+template <class T>
+concept WritableMatrix = std::is_lvalue_reference_v<T> && !std::is_const_v<std::remove_reference_t<T>> &&
+    !detail::IsMatrixView<std::remove_cvref_t<T>>::value &&
+    requires { typename std::remove_cvref_t<T>::value_type; } &&
+    std::is_convertible_v<T, MatrixView<typename std::remove_cvref_t<T>::value_type>>;
+
+/// The element type of a matrix-like type.
+template <class T>
+using matrix_value_t = typename std::remove_cvref_t<T>::value_type;
+
 // ---- element-wise operations and reductions ---------------------------------------------
 // All are O(rows * cols), allocate nothing, and walk row by row with a unit-stride inner
 // loop that compilers vectorize. Shape mismatches are asserted. Unless stated otherwise the
@@ -265,39 +297,67 @@ constexpr void scale(MatrixView<S> m, std::type_identity_t<S> alpha) noexcept;
 /// Precondition (asserted): out.size() == m.cols(). out is overwritten, not accumulated.
 template <class S>
 constexpr void sum_rows(MatrixView<const S> m, std::span<std::type_identity_t<S>> out) noexcept;
-template <class S>
-  requires(!std::is_const_v<S>)
-constexpr void sum_rows(MatrixView<S> m, std::span<std::type_identity_t<S>> out) noexcept {
-  sum_rows<S>(MatrixView<const S>(m), out);
+template <ReadableMatrix M>
+constexpr void sum_rows(const M& m, std::span<matrix_value_t<M>> out) noexcept {
+  sum_rows<matrix_value_t<M>>(MatrixView<const matrix_value_t<M>>(m), out);
 }
 
 /// Row sums: out[r] = sum over c of m(r, c), summed in increasing c.
 /// Precondition (asserted): out.size() == m.rows(). out is overwritten, not accumulated.
 template <class S>
 constexpr void sum_cols(MatrixView<const S> m, std::span<std::type_identity_t<S>> out) noexcept;
-template <class S>
-  requires(!std::is_const_v<S>)
-constexpr void sum_cols(MatrixView<S> m, std::span<std::type_identity_t<S>> out) noexcept {
-  sum_cols<S>(MatrixView<const S>(m), out);
+template <ReadableMatrix M>
+constexpr void sum_cols(const M& m, std::span<matrix_value_t<M>> out) noexcept {
+  sum_cols<matrix_value_t<M>>(MatrixView<const matrix_value_t<M>>(m), out);
 }
 
 /// Sum of squares of all elements (squared Frobenius norm), accumulated in S.
 template <class S>
 constexpr S squared_norm(MatrixView<const S> m) noexcept;
-template <class S>
-  requires(!std::is_const_v<S>)
-constexpr S squared_norm(MatrixView<S> m) noexcept {
-  return squared_norm<S>(MatrixView<const S>(m));
+template <ReadableMatrix M>
+constexpr matrix_value_t<M> squared_norm(const M& m) noexcept {
+  return squared_norm<matrix_value_t<M>>(MatrixView<const matrix_value_t<M>>(m));
 }
 
 /// Sum of squared element differences (a - b)^2 (the reconstruction error of an RBM).
 /// Precondition (asserted): same shape.
 template <class S>
 constexpr S squared_distance(MatrixView<const S> a, MatrixView<const std::type_identity_t<S>> b) noexcept;
-template <class S>
-  requires(!std::is_const_v<S>)
-constexpr S squared_distance(MatrixView<S> a, MatrixView<const std::type_identity_t<S>> b) noexcept {
-  return squared_distance<S>(MatrixView<const S>(a), b);
+template <ReadableMatrix M>
+constexpr matrix_value_t<M> squared_distance(const M& a, MatrixView<const matrix_value_t<M>> b) noexcept {
+  return squared_distance<matrix_value_t<M>>(MatrixView<const matrix_value_t<M>>(a), b);
+}
+
+// Owning matrices passed where a mutable view is expected forward to the view overloads.
+template <class M>
+  requires WritableMatrix<M&>
+constexpr void fill(M& m, matrix_value_t<M> value) noexcept {
+  fill(MatrixView<matrix_value_t<M>>(m), value);
+}
+template <class M>
+  requires WritableMatrix<M&>
+constexpr void copy(MatrixView<const matrix_value_t<M>> from, M& to) noexcept {
+  copy(from, MatrixView<matrix_value_t<M>>(to));
+}
+template <class M, class F>
+  requires WritableMatrix<M&>
+constexpr void apply(M& m, F f) {
+  apply(MatrixView<matrix_value_t<M>>(m), f);
+}
+template <class M>
+  requires WritableMatrix<M&>
+constexpr void add_row_vector(M& m, std::span<const matrix_value_t<M>> v) noexcept {
+  add_row_vector(MatrixView<matrix_value_t<M>>(m), v);
+}
+template <class M>
+  requires WritableMatrix<M&>
+constexpr void axpy(matrix_value_t<M> alpha, MatrixView<const matrix_value_t<M>> x, M& y) noexcept {
+  axpy(alpha, x, MatrixView<matrix_value_t<M>>(y));
+}
+template <class M>
+  requires WritableMatrix<M&>
+constexpr void scale(M& m, matrix_value_t<M> alpha) noexcept {
+  scale(MatrixView<matrix_value_t<M>>(m), alpha);
 }
 
 // ---- definitions ------------------------------------------------------------------------

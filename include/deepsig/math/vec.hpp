@@ -90,8 +90,9 @@ inline Mat3 euler(std::array<Axis, 3> order, std::array<double, 3> degrees) noex
 }
 
 /// Inverse of `euler`: angles (degrees) such that euler(order, angles) == r, for a proper
-/// rotation `r` and an order using three distinct axes (Tait-Bryan). At gimbal lock the
-/// third angle is set to 0.
+/// rotation `r` and an order using three distinct axes (Tait-Bryan). The middle angle is in
+/// [-90, 90]. At gimbal lock (middle angle +/-90) the third angle is 0 up to rounding. The
+/// matrix is reproduced to rounding error everywhere, including close to gimbal lock.
 inline std::array<double, 3> to_euler(const Mat3& r, std::array<Axis, 3> order) noexcept {
   // Write R = R_a(t0) R_b(t1) R_c(t2) with (a, b, c) a permutation of (x, y, z). With
   // indices i=a, j=b, k=c and sign s = +1 for even permutations, the entries are
@@ -101,20 +102,26 @@ inline std::array<double, 3> to_euler(const Mat3& r, std::array<Axis, 3> order) 
   const int j = static_cast<int>(order[1]);
   const int k = static_cast<int>(order[2]);
   const double s = ((j - i + 3) % 3 == 1) ? 1.0 : -1.0;
-  double sy = s * r(i, k);
-  if (sy > 1.0) sy = 1.0;
-  if (sy < -1.0) sy = -1.0;
-  const double t1 = std::asin(sy);
+  // cos(t1) from the two entries of row i that carry it, not from asin: near gimbal lock
+  // asin loses half the digits and the angles from it no longer reproduce R.
+  const double c1 = std::hypot(r(i, i), r(i, j));
+  const double t1 = std::atan2(s * r(i, k), c1);
   double t0 = 0.0;
-  double t2 = 0.0;
-  if (std::abs(sy) < 0.9999999) {
+  if (c1 > 1e-12) {
     t0 = std::atan2(-s * r(j, k), r(k, k));
-    t2 = std::atan2(-s * r(i, j), r(i, i));
   } else {
     // Gimbal lock: only t0 +/- t2 is determined; put it all into t0.
     t0 = std::atan2(s * r(k, j), r(j, j));
-    t2 = 0.0;
   }
+  // t2 from N = R_a(t0)^T R = R_b(t1) R_c(t2), whose row j is row j of R_c(t2):
+  // N(j,i) = s * sin(t2), N(j,j) = cos(t2). Taking t2 from the residual of t0 keeps the
+  // product exact even when t0 itself is poorly determined (close to gimbal lock).
+  const double c0 = std::cos(t0);
+  const double s0 = std::sin(t0);
+  // Row j of R_a(t0)^T is e_j * c0 + e_k * (s * s0) in the (i, j, k) frame.
+  const double nji = c0 * r(j, i) + s * s0 * r(k, i);
+  const double njj = c0 * r(j, j) + s * s0 * r(k, j);
+  const double t2 = std::atan2(s * nji, njj);
   return {t0 * kRadToDeg, t1 * kRadToDeg, t2 * kRadToDeg};
 }
 

@@ -1,0 +1,158 @@
+// Benchmark of signature extraction (deepsig/learn/encoder.hpp) in the paper's configuration:
+// MultiChannelEncoder<CmuLayout> = 5 channels (7, 7, 4, 4, 15 DOFs) x 50 frames, stacks
+// 200-128-64-32, Signature160. items_per_second = segments encoded per second, one thread.
+//
+// Baselines in the same binary: encode_one() in a loop (no batching: every layer is a
+// matrix-vector product), and, when Eigen is available, the same mean-field forward pass with
+// Eigen products on the same weights (standardize, 4 layers of sigmoid(x W + b), threshold).
+// Weights are random (N(0, 0.05^2)): encoding cost does not depend on the values.
+#include <deepsig/learn/encoder.hpp>
+#include <deepsig/motion/cmu_layout.hpp>
+
+#include <benchmark/benchmark.h>
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <vector>
+
+#if defined(DEEPSIG_HAVE_EIGEN)
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+#include <Eigen/Core>
+#endif
+
+namespace {
+
+using Encoder = deepsig::MultiChannelEncoder<deepsig::CmuLayout>;
+constexpr std::size_t kSegments = 16045;
+
+struct Fixture {
+  Encoder encoder;
+  std::array<deepsig::Matrix<float>, 5> inputs;
+  Fixture() {
+    deepsig::Rng rng(1);
+    for (std::size_t c = 0; c < 5; ++c) {
+      auto& st = encoder.stack(c);
+      st.bottom().initialize(rng, 0.05f);
+      for (std::size_t l = 1; l < 4; ++l) st.upper(l).initialize(rng, 0.05f);
+      inputs[c] = deepsig::Matrix<float>(kSegments, Encoder::input_size(c));
+      for (std::size_t r = 0; r < kSegments; ++r) {
+        for (float& x : inputs[c].row(r)) x = static_cast<float>(rng.normal(0.0, 30.0));
+      }
+      encoder.standardizer(c).fit(inputs[c]);
+    }
+  }
+  Encoder::ChannelInputs views() const {
+    Encoder::ChannelInputs v;
+    for (std::size_t c = 0; c < 5; ++c) v[c] = inputs[c].view();
+    return v;
+  }
+};
+
+const Fixture& fixture() {
+  static const Fixture f;
+  return f;
+}
+
+std::int64_t input_bytes_per_segment() {
+  std::size_t n = 0;
+  for (std::size_t c = 0; c < 5; ++c) n += Encoder::input_size(c);
+  return static_cast<std::int64_t>(n * sizeof(float));
+}
+
+void BM_EncodeBatch(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const auto n = static_cast<std::size_t>(state.range(0));
+  std::vector<deepsig::Signature160> out(n);
+  Encoder::ChannelInputs v = f.views();
+  for (auto& m : v) m = m.rows_range(0, n);
+  for (auto _ : state) {
+    f.encoder.encode(v, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * n));
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * n) * input_bytes_per_segment());
+}
+BENCHMARK(BM_EncodeBatch)->Arg(256)->Arg(kSegments)->ArgName("segments")->Unit(benchmark::kMillisecond);
+
+void BM_EncodeOneByOne(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const std::size_t n = 2000;
+  for (auto _ : state) {
+    for (std::size_t r = 0; r < n; ++r) {
+      const auto s = f.encoder.encode_one({f.inputs[0].row(r), f.inputs[1].row(r), f.inputs[2].row(r),
+                                           f.inputs[3].row(r), f.inputs[4].row(r)});
+      benchmark::DoNotOptimize(s);
+    }
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * n));
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * n) * input_bytes_per_segment());
+}
+BENCHMARK(BM_EncodeOneByOne)->Unit(benchmark::kMillisecond);
+
+#if defined(DEEPSIG_HAVE_EIGEN)
+using RowMat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+void BM_EncodeBatch_Eigen(benchmark::State& state) {
+  Eigen::setNbThreads(1);
+  const Fixture& f = fixture();
+  const Eigen::Index chunk = 256;
+  struct Layer {
+    RowMat w;
+    Eigen::RowVectorXf b;
+  };
+  std::array<std::vector<Layer>, 5> layers;
+  std::array<Eigen::RowVectorXf, 5> mean, inv_std;
+  for (std::size_t c = 0; c < 5; ++c) {
+    const auto& st = f.encoder.stack(c);
+    auto add = [&](const auto& rbm) {
+      Layer l{RowMat(rbm.visible(), rbm.hidden()), Eigen::RowVectorXf(rbm.hidden())};
+      for (std::size_t i = 0; i < rbm.visible(); ++i) {
+        for (std::size_t j = 0; j < rbm.hidden(); ++j) l.w(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = rbm.weights()(i, j);
+      }
+      for (std::size_t j = 0; j < rbm.hidden(); ++j) l.b(static_cast<Eigen::Index>(j)) = rbm.hidden_bias()[j];
+      layers[c].push_back(std::move(l));
+    };
+    add(st.bottom());
+    for (std::size_t l = 1; l < 4; ++l) add(st.upper(l));
+    const auto& sd = f.encoder.standardizer(c);
+    mean[c] = Eigen::Map<const Eigen::RowVectorXf>(sd.mean().data(), static_cast<Eigen::Index>(sd.size()));
+    inv_std[c] = Eigen::Map<const Eigen::RowVectorXf>(sd.stddev().data(), static_cast<Eigen::Index>(sd.size())).cwiseInverse();
+  }
+  std::vector<deepsig::Signature160> out(kSegments);
+  auto sigmoid = [](float s) { return 1.0f / (1.0f + std::exp(-s)); };
+  std::array<RowMat, 4> act;
+  RowMat x;
+  for (auto _ : state) {
+    for (std::size_t c = 0; c < 5; ++c) {
+      const auto& in = f.inputs[c];
+      Eigen::Map<const RowMat> all(in.data(), static_cast<Eigen::Index>(in.rows()), static_cast<Eigen::Index>(in.cols()));
+      for (Eigen::Index start = 0; start < static_cast<Eigen::Index>(kSegments); start += chunk) {
+        const Eigen::Index n = (std::min)(chunk, static_cast<Eigen::Index>(kSegments) - start);
+        x = ((all.middleRows(start, n).rowwise() - mean[c]).array().rowwise() * inv_std[c].array()).matrix();
+        const RowMat* prev = &x;
+        for (std::size_t l = 0; l < 4; ++l) {
+          act[l].noalias() = *prev * layers[c][l].w;
+          act[l] = (act[l].rowwise() + layers[c][l].b).unaryExpr(sigmoid);
+          prev = &act[l];
+        }
+        for (Eigen::Index r = 0; r < n; ++r) {
+          std::uint64_t code = 0;
+          for (Eigen::Index j = 0; j < 32; ++j) code |= static_cast<std::uint64_t>(act[3](r, j) > 0.5f) << j;
+          out[static_cast<std::size_t>(start + r)].set_channel(c, code);
+        }
+      }
+    }
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * kSegments));
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * kSegments) * input_bytes_per_segment());
+}
+BENCHMARK(BM_EncodeBatch_Eigen)->Unit(benchmark::kMillisecond);
+#endif
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,130 @@
+// Benchmark of deepsig/math/gemm.hpp on the RBM shapes of the paper's network
+// (750 -> 200 -> 128 -> 64 -> 32 visible/hidden units, mini-batches of 100, and the whole
+// 16045-segment database), against the plain triple loop and Eigen in the same binary.
+//
+// Counter GFLOPS = 2 m n k / time / 1e9 (items_per_second counts the same flops).
+// Names: gemm/<impl>/<form>/<m>x<k>x<n>[/threads:t], op(A) m x k, op(B) k x n.
+#include <deepsig/math/gemm.hpp>
+
+#include <benchmark/benchmark.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <random>
+#include <string>
+
+#if defined(DEEPSIG_HAVE_EIGEN)
+// GCC 12 reports a false -Wmaybe-uninitialized inside Eigen's AVX-512 packet code when the
+// benchmarks are built with -march=native; it is Eigen's code, not ours.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+#include <Eigen/Core>
+#endif
+
+namespace {
+
+enum class Form { nn, tn, nt };
+enum class Impl { ours, loop, eigen };
+
+struct Operands {
+  deepsig::Matrix<float> a, b, c;
+};
+
+// Stored shapes: nn A m x k, B k x n; tn A k x m, B k x n; nt A m x k, B n x k.
+Operands make(Form f, std::size_t m, std::size_t k, std::size_t n) {
+  Operands o;
+  o.a = f == Form::tn ? deepsig::Matrix<float>(k, m) : deepsig::Matrix<float>(m, k);
+  o.b = f == Form::nt ? deepsig::Matrix<float>(n, k) : deepsig::Matrix<float>(k, n);
+  o.c = deepsig::Matrix<float>(m, n);
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (std::size_t i = 0; i < o.a.size(); ++i) o.a.data()[i] = u(rng);
+  for (std::size_t i = 0; i < o.b.size(); ++i) o.b.data()[i] = u(rng);
+  return o;
+}
+
+void bm_gemm(benchmark::State& state, Impl impl, Form f, std::size_t m, std::size_t k, std::size_t n,
+             unsigned threads) {
+  Operands o = make(f, m, k, n);
+  const deepsig::GemmOptions opt{threads};
+#if defined(DEEPSIG_HAVE_EIGEN)
+  using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  Eigen::setNbThreads(1);
+  Eigen::Map<const RowMajor> ea(o.a.data(), static_cast<Eigen::Index>(o.a.rows()), static_cast<Eigen::Index>(o.a.cols()));
+  Eigen::Map<const RowMajor> eb(o.b.data(), static_cast<Eigen::Index>(o.b.rows()), static_cast<Eigen::Index>(o.b.cols()));
+  Eigen::Map<RowMajor> ec(o.c.data(), static_cast<Eigen::Index>(o.c.rows()), static_cast<Eigen::Index>(o.c.cols()));
+#endif
+  for (auto _ : state) {
+    switch (impl) {
+      case Impl::ours:
+        if (f == Form::nn) deepsig::gemm_nn(o.a, o.b, o.c, 1.0f, 1.0f, opt);
+        if (f == Form::tn) deepsig::gemm_tn(o.a, o.b, o.c, 1.0f, 1.0f, opt);
+        if (f == Form::nt) deepsig::gemm_nt(o.a, o.b, o.c, 1.0f, 1.0f, opt);
+        break;
+      case Impl::loop:
+        if (f == Form::nn) deepsig::gemm_reference_nn(o.a, o.b, o.c);
+        if (f == Form::tn) deepsig::gemm_reference_tn(o.a, o.b, o.c);
+        if (f == Form::nt) deepsig::gemm_reference_nt(o.a, o.b, o.c);
+        break;
+      case Impl::eigen:
+#if defined(DEEPSIG_HAVE_EIGEN)
+        if (f == Form::nn) ec.noalias() += ea * eb;
+        if (f == Form::tn) ec.noalias() += ea.transpose() * eb;
+        if (f == Form::nt) ec.noalias() += ea * eb.transpose();
+#endif
+        break;
+    }
+    benchmark::DoNotOptimize(o.c.data());
+    benchmark::ClobberMemory();
+  }
+  const double flops = 2.0 * static_cast<double>(m) * static_cast<double>(n) * static_cast<double>(k);
+  state.counters["GFLOPS"] = benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(flops));
+}
+
+struct Shape {
+  Form form;
+  const char* form_name;
+  std::size_t m, k, n;
+  bool big;  // also benchmarked with 2 threads; the loop runs few iterations
+};
+
+const Shape kShapes[] = {
+    {Form::nn, "nn", 100, 750, 200, false},   // V W, first layer, one mini-batch
+    {Form::nn, "nn", 100, 350, 200, false},
+    {Form::nn, "nn", 100, 200, 200, false},
+    {Form::nn, "nn", 100, 200, 128, false},   // layer 2
+    {Form::nn, "nn", 100, 128, 64, false},    // layer 3
+    {Form::nn, "nn", 100, 64, 32, false},     // layer 4
+    {Form::tn, "tn", 750, 100, 200, false},   // V^T H, first-layer weight gradient
+    {Form::nt, "nt", 100, 200, 750, false},   // H W^T, first-layer reconstruction
+    {Form::nn, "nn", 16045, 750, 200, true},  // the whole database through layer 1
+};
+
+int register_all() {
+  for (const Shape& s : kShapes) {
+    const std::string shape = std::string(s.form_name) + "/" + std::to_string(s.m) + "x" + std::to_string(s.k) + "x" +
+                              std::to_string(s.n);
+    auto add = [&](const char* impl_name, Impl impl, unsigned threads) {
+      std::string name = std::string("gemm/") + impl_name + "/" + shape;
+      if (impl == Impl::ours) name += "/threads:" + std::to_string(threads);
+      auto* b = benchmark::RegisterBenchmark(name.c_str(), bm_gemm, impl, s.form, s.m, s.k, s.n, threads);
+      b->Unit(benchmark::kMicrosecond)->UseRealTime();
+      if (s.big && impl == Impl::loop) b->Iterations(1);
+    };
+    add("ours", Impl::ours, 1);
+    if (s.big) add("ours", Impl::ours, 2);
+#if defined(DEEPSIG_HAVE_EIGEN)
+    add("eigen", Impl::eigen, 1);
+#endif
+    add("loop", Impl::loop, 1);
+  }
+  return 0;
+}
+
+const int kRegistered = register_all();
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,339 @@
+// deepsig: implementation of learn/rbm.hpp. Included at the end of rbm.hpp; do not include
+// directly.
+#pragma once
+
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <string>
+
+#include "deepsig/learn/rbm.hpp"
+
+DEEPSIG_BEGIN_NAMESPACE
+
+namespace detail {
+
+// Streaming log-sum-exp: add terms one at a time without overflow.
+struct LogSumExp {
+  double max = -std::numeric_limits<double>::infinity();
+  double sum = 0.0;  // sum of exp(term - max)
+  void add(double t) noexcept {
+    if (t <= max) {
+      sum += std::exp(t - max);
+    } else {
+      sum = sum * std::exp(max - t) + 1.0;
+      max = t;
+    }
+  }
+  [[nodiscard]] double value() const noexcept { return max + std::log(sum); }
+};
+
+// log sum over all binary x of exp(c^T x + sum_k softplus(d_k + (M x)_k)), where M(k, i) is
+// `at(k, i)` for i < n bits and k < m outputs; enumerated in Gray-code order so each state costs
+// O(m) to update instead of O(n m).
+template <class At>
+double enumerate_log_sum(std::size_t n, std::size_t m, std::span<const float> c,
+                         std::span<const float> d, At at) {
+  std::vector<double> pre(d.begin(), d.end());
+  std::vector<unsigned char> x(n, 0);
+  double linear = 0.0;
+  LogSumExp acc;
+  auto term = [&] {
+    double s = linear;
+    for (std::size_t k = 0; k < m; ++k) s += softplus(pre[k]);
+    return s;
+  };
+  acc.add(term());
+  const std::uint64_t states = std::uint64_t{1} << n;
+  for (std::uint64_t g = 1; g < states; ++g) {
+    const auto bit = static_cast<std::size_t>(std::countr_zero(g));  // Gray code flips this bit
+    const double sign = x[bit] != 0 ? -1.0 : 1.0;
+    x[bit] = static_cast<unsigned char>(x[bit] ^ 1u);
+    linear += sign * c[bit];
+    for (std::size_t k = 0; k < m; ++k) pre[k] += sign * static_cast<double>(at(k, bit));
+    acc.add(term());
+  }
+  return acc.value();
+}
+
+inline std::string format_double(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+}  // namespace detail
+
+template <VisibleUnits V>
+void Rbm<V>::initialize(Rng& rng, float stddev) {
+  for (std::size_t i = 0; i < visible(); ++i) {
+    for (float& w : weights_.row(i)) w = static_cast<float>(rng.normal() * stddev);
+  }
+  std::fill(visible_bias_.begin(), visible_bias_.end(), 0.0f);
+  std::fill(hidden_bias_.begin(), hidden_bias_.end(), 0.0f);
+}
+
+template <VisibleUnits V>
+void Rbm<V>::hidden_probabilities(MatrixView<const float> v, MatrixView<float> out, unsigned threads) const {
+  DEEPSIG_ASSERT(v.cols() == visible() && out.cols() == hidden() && v.rows() == out.rows());
+  gemm_nn<float>(v, weights_.view(), out, 1.0f, 0.0f, GemmOptions{threads});
+  for (std::size_t r = 0; r < out.rows(); ++r) {
+    const auto row = out.row(r);
+    for (std::size_t j = 0; j < row.size(); ++j) row[j] = sigmoid(row[j] + hidden_bias_[j]);
+  }
+}
+
+template <VisibleUnits V>
+void Rbm<V>::visible_means(MatrixView<const float> h, MatrixView<float> out, unsigned threads) const {
+  DEEPSIG_ASSERT(h.cols() == hidden() && out.cols() == visible() && h.rows() == out.rows());
+  gemm_nt<float>(h, weights_.view(), out, 1.0f, 0.0f, GemmOptions{threads});
+  add_row_vector(out, std::span<const float>(visible_bias_));
+  V::activate(out);
+}
+
+template <VisibleUnits V>
+void Rbm<V>::encode(MatrixView<const float> v, MatrixView<float> out, unsigned threads) const {
+  hidden_probabilities(v, out, threads);
+  for (std::size_t r = 0; r < out.rows(); ++r) {
+    for (float& p : out.row(r)) p = p > 0.5f ? 1.0f : 0.0f;
+  }
+}
+
+template <VisibleUnits V>
+double Rbm<V>::free_energy(std::span<const float> v) const {
+  DEEPSIG_ASSERT(v.size() == visible());
+  double f = V::free_energy_term(v, visible_bias_);
+  for (std::size_t j = 0; j < hidden(); ++j) {
+    double x = hidden_bias_[j];
+    for (std::size_t i = 0; i < visible(); ++i) x += static_cast<double>(v[i]) * weights_(i, j);
+    f -= softplus(x);
+  }
+  return f;
+}
+
+template <VisibleUnits V>
+double Rbm<V>::log_partition() const
+  requires(V::binary)
+{
+  const std::size_t nv = visible(), nh = hidden();
+  if ((std::min)(nv, nh) > kMaxExactUnits) {
+    throw training_error("log_partition: " + std::to_string(nv) + "x" + std::to_string(nh) +
+                         " RBM is too large to enumerate (min(visible, hidden) must be <= " +
+                         std::to_string(kMaxExactUnits) + ")");
+  }
+  if (nh <= nv) {
+    // Sum over h: exp(b^T h) * prod_i (1 + exp(a_i + (W h)_i)).
+    return detail::enumerate_log_sum(nh, nv, hidden_bias_, visible_bias_,
+                                     [&](std::size_t i, std::size_t j) { return weights_(i, j); });
+  }
+  return detail::enumerate_log_sum(nv, nh, visible_bias_, hidden_bias_,
+                                   [&](std::size_t j, std::size_t i) { return weights_(i, j); });
+}
+
+template <VisibleUnits V>
+double Rbm<V>::log_likelihood(MatrixView<const float> data) const
+  requires(V::binary)
+{
+  DEEPSIG_ASSERT(data.cols() == visible());
+  if (data.rows() == 0) return 0.0;
+  const double log_z = log_partition();
+  double sum = 0.0;
+  for (std::size_t r = 0; r < data.rows(); ++r) sum += -free_energy(data.row(r)) - log_z;
+  return sum / static_cast<double>(data.rows());
+}
+
+template <VisibleUnits V>
+double Rbm<V>::reconstruction_error(MatrixView<const float> data, unsigned threads) const {
+  DEEPSIG_ASSERT(data.cols() == visible());
+  if (data.rows() == 0 || visible() == 0) return 0.0;
+  Matrix<float> h(data.rows(), hidden());
+  Matrix<float> v(data.rows(), visible());
+  hidden_probabilities(data, h.view(), threads);
+  visible_means(h.view(), v.view(), threads);
+  double err = 0.0;
+  for (std::size_t r = 0; r < data.rows(); ++r) {
+    for (std::size_t i = 0; i < visible(); ++i) {
+      const double d = static_cast<double>(data(r, i)) - v(r, i);
+      err += d * d;
+    }
+  }
+  return err / static_cast<double>(data.rows() * visible());
+}
+
+template <VisibleUnits V>
+double Rbm<V>::cd_gradient(MatrixView<const float> batch, std::uint32_t k, Rng& rng, RbmWorkspace& work,
+                           RbmGradient& grad, unsigned threads) const {
+  const std::size_t n = batch.rows(), nv = visible(), nh = hidden();
+  DEEPSIG_ASSERT(batch.cols() == nv && n <= work.p0.rows() && n > 0 && k >= 1);
+  DEEPSIG_ASSERT(grad.weights.rows() == nv && grad.weights.cols() == nh);
+  DEEPSIG_ASSERT(work.squared_error.size() == nv);
+  const MatrixView<float> p0 = work.p0.view().rows_range(0, n);
+  const MatrixView<float> h = work.h.view().rows_range(0, n);
+  const MatrixView<float> vk = work.vk.view().rows_range(0, n);
+  const MatrixView<float> pk = work.pk.view().rows_range(0, n);
+  const GemmOptions gemm{threads};
+
+  // Positive phase: probabilities for the statistics, sampled states to drive the chain
+  // (Hinton's guide, section 3.1-3.3).
+  hidden_probabilities(batch, p0, threads);
+  copy<float>(p0, h);
+  BernoulliUnits::sample(h, rng);
+  for (std::uint32_t step = 1; step <= k; ++step) {
+    gemm_nt<float>(h, weights_.view(), vk, 1.0f, 0.0f, gemm);
+    add_row_vector(vk, std::span<const float>(visible_bias_));
+    V::reconstruct(vk, rng);
+    hidden_probabilities(vk, pk, threads);
+    if (step < k) {
+      copy<float>(pk, h);
+      BernoulliUnits::sample(h, rng);
+    }
+  }
+
+  // Gradient = (v0^T p0 - vk^T pk) / n, written without temporaries.
+  const float inv_n = 1.0f / static_cast<float>(n);
+  gemm_tn<float>(batch, p0, grad.weights.view(), inv_n, 0.0f, gemm);
+  gemm_tn<float>(vk, pk, grad.weights.view(), -inv_n, 1.0f, gemm);
+  // Bias gradients and the reconstruction error in one pass; per-unit accumulators keep the
+  // inner loops element-wise (vectorizable) instead of one serial sum.
+  float* const gv = grad.visible_bias.data();
+  float* const gh = grad.hidden_bias.data();
+  float* const se = work.squared_error.data();
+  std::fill(gv, gv + nv, 0.0f);
+  std::fill(gh, gh + nh, 0.0f);
+  std::fill(se, se + nv, 0.0f);
+  for (std::size_t r = 0; r < n; ++r) {
+    const float* const a = batch.row(r).data();
+    const float* const b = vk.row(r).data();
+    for (std::size_t i = 0; i < nv; ++i) {
+      const float d = a[i] - b[i];
+      gv[i] += d;
+      se[i] += d * d;
+    }
+    const float* const c = p0.row(r).data();
+    const float* const e = pk.row(r).data();
+    for (std::size_t j = 0; j < nh; ++j) gh[j] += c[j] - e[j];
+  }
+  double err = 0.0;
+  for (std::size_t i = 0; i < nv; ++i) {
+    gv[i] *= inv_n;
+    err += se[i];
+  }
+  for (std::size_t j = 0; j < nh; ++j) gh[j] *= inv_n;
+  return err;
+}
+
+template <VisibleUnits V>
+double Rbm<V>::max_abs_weight() const noexcept {
+  double m = 0.0;
+  auto visit = [&m](float x) {
+    if (std::isnan(x)) {
+      m = std::numeric_limits<double>::quiet_NaN();
+    } else if (!std::isnan(m)) {
+      m = (std::max)(m, static_cast<double>(std::abs(x)));
+    }
+  };
+  for (std::size_t i = 0; i < visible(); ++i) {
+    for (const float w : weights_.row(i)) visit(w);
+  }
+  for (const float b : visible_bias_) visit(b);
+  for (const float b : hidden_bias_) visit(b);
+  return m;
+}
+
+template <VisibleUnits V>
+std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTrainOptions& options, Rng& rng,
+                                      const LayerInfo& info, const ProgressCallback& progress) {
+  const std::size_t n = data.rows(), nv = visible(), nh = hidden();
+  const std::string where = std::string(info.name);
+  if (nv == 0 || nh == 0) throw training_error(where + ": the RBM has no units (construct it with sizes)");
+  if (data.cols() != nv) {
+    throw training_error(where + ": training data has " + std::to_string(data.cols()) +
+                         " columns, the RBM has " + std::to_string(nv) + " visible units");
+  }
+  if (n == 0) throw training_error(where + ": no training rows");
+  if (options.batch_size == 0) throw training_error(where + ": batch_size must be at least 1");
+  if (options.cd_k == 0) throw training_error(where + ": cd_k must be at least 1");
+  const float rate = options.learning_rate.value_or(V::default_learning_rate);
+  if (!(rate > 0.0f) || !std::isfinite(rate)) {
+    throw training_error(where + ": learning rate must be positive and finite");
+  }
+
+  const std::size_t batch = (std::min)(static_cast<std::size_t>(options.batch_size), n);
+  RbmWorkspace work;
+  work.resize(batch, nv, nh);
+  RbmGradient grad, inc;
+  grad.resize(nv, nh);
+  inc.resize(nv, nh);
+  std::vector<std::uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0u);
+
+  std::vector<EpochStats> history;
+  history.reserve(options.epochs);
+  for (std::uint32_t epoch = 0; epoch < options.epochs; ++epoch) {
+    const auto t0 = std::chrono::steady_clock::now();
+    shuffle(std::span<std::uint32_t>(order), rng);
+    const float momentum = epoch < options.momentum_switch_epoch ? options.momentum_initial : options.momentum_final;
+    double err = 0.0;
+    for (std::size_t start = 0; start < n; start += batch) {
+      const std::size_t rows = (std::min)(batch, n - start);
+      const MatrixView<float> v0 = work.v0.view().rows_range(0, rows);
+      for (std::size_t r = 0; r < rows; ++r) {
+        const auto src = data.row(order[start + r]);
+        std::copy(src.begin(), src.end(), v0.row(r).begin());
+      }
+      const double batch_err = cd_gradient(v0, options.cd_k, rng, work, grad, options.threads);
+      if (!std::isfinite(batch_err)) {
+        throw training_error(where + " diverged in epoch " + std::to_string(epoch + 1) +
+                             ": reconstruction error is not finite (learning rate " +
+                             detail::format_double(rate) + " is too high?)");
+      }
+      err += batch_err;
+      // inc = momentum * inc + rate * (grad - decay * W); W += inc. Biases are not decayed.
+      for (std::size_t i = 0; i < nv; ++i) {
+        const auto w = weights_.row(i);
+        const auto g = grad.weights.row(i);
+        const auto d = inc.weights.row(i);
+        for (std::size_t j = 0; j < nh; ++j) {
+          d[j] = momentum * d[j] + rate * (g[j] - options.weight_decay * w[j]);
+          w[j] += d[j];
+        }
+      }
+      for (std::size_t i = 0; i < nv; ++i) {
+        inc.visible_bias[i] = momentum * inc.visible_bias[i] + rate * grad.visible_bias[i];
+        visible_bias_[i] += inc.visible_bias[i];
+      }
+      for (std::size_t j = 0; j < nh; ++j) {
+        inc.hidden_bias[j] = momentum * inc.hidden_bias[j] + rate * grad.hidden_bias[j];
+        hidden_bias_[j] += inc.hidden_bias[j];
+      }
+    }
+
+    EpochStats stats;
+    stats.channel = info.channel;
+    stats.layer = info.layer;
+    stats.epoch = epoch + 1;
+    stats.epochs = options.epochs;
+    stats.reconstruction_error = err / static_cast<double>(n * nv);
+    stats.max_abs_weight = max_abs_weight();
+    if (!std::isfinite(stats.max_abs_weight) || stats.max_abs_weight > options.divergence_bound) {
+      throw training_error(where + " diverged in epoch " + std::to_string(epoch + 1) + ": max |weight| = " +
+                           detail::format_double(stats.max_abs_weight) + " exceeds the bound " +
+                           detail::format_double(options.divergence_bound) + " (learning rate " +
+                           detail::format_double(rate) + " is too high?)");
+    }
+    if constexpr (V::binary) {
+      if (options.monitor_log_likelihood && (std::min)(nv, nh) <= kMaxExactUnits) {
+        stats.log_likelihood = log_likelihood(data);
+      }
+    }
+    stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    history.push_back(stats);
+    if (progress && !progress(stats)) break;
+  }
+  return history;
+}
+
+DEEPSIG_END_NAMESPACE

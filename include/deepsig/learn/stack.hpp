@@ -1,0 +1,212 @@
+// deepsig: the deep encoder of one body channel, a stack of RBMs (Wang & Neff 2015, section 3.3).
+//
+// For each channel the paper builds a 4-layer "deep autoencoder": a Gaussian RBM on the real-valued,
+// standardized input, then binary RBMs, with 200, 128, 64 and 32 hidden units bottom to top
+// (section 4.1), pre-trained greedily layer by layer with CD-1 for 50 epochs and used without the
+// decoding path or back-propagation fine tuning (section 3.3). `EncoderStack<LayerSizes<...>>` is
+// that stack; the hidden sizes are compile-time parameters, the input size (frames x channel DOFs)
+// is given at construction.
+//
+// Greedy training (train()): layer 0 (GaussianRbm) is trained on the data; its hidden
+// probabilities P(h | v) for every row become the training data of layer 1 (a BernoulliRbm), and so
+// on. Using probabilities rather than sampled states as the next layer's data follows Hinton and
+// Salakhutdinov (2006) and removes sampling noise.
+//
+// Deterministic encoding (encode()): the paper describes stochastic binary units. An index needs
+// the opposite: the same segment must always get the same signature, or a query would not find its
+// own segment. So encoding propagates the probabilities (mean-field) up through the layers and
+// thresholds only the top layer: bit j is 1 when P(h_j = 1 | input) > 0.5, the most likely state of
+// each top unit. No random numbers are used after training.
+#pragma once
+
+#include <array>
+#include <concepts>
+#include <cstddef>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "deepsig/config.hpp"
+#include "deepsig/error.hpp"
+#include "deepsig/learn/rbm.hpp"
+#include "deepsig/math/matrix.hpp"
+#include "deepsig/math/random.hpp"
+
+DEEPSIG_BEGIN_NAMESPACE
+
+/// Hidden sizes of a stack, bottom to top, as compile-time constants.
+template <std::size_t... Sizes>
+struct LayerSizes {
+  static_assert(sizeof...(Sizes) >= 1, "a stack needs at least one layer");
+  static_assert(((Sizes > 0) && ...), "every layer needs at least one hidden unit");
+  static constexpr std::size_t count = sizeof...(Sizes);
+  static constexpr std::array<std::size_t, count> values{Sizes...};
+  /// Bits per channel of the signature: the top layer's size.
+  static constexpr std::size_t top = values[count - 1];
+  /// "200-128-64-32", as model files and error messages print it.
+  static std::string to_string() {
+    std::string s;
+    for (std::size_t i = 0; i < count; ++i) {
+      if (i != 0) s += '-';
+      s += std::to_string(values[i]);
+    }
+    return s;
+  }
+};
+
+/// The paper's configuration (section 4.1).
+using PaperLayers = LayerSizes<200, 128, 64, 32>;
+
+/// A LayerSizes<...> instantiation.
+template <class T>
+concept LayerSizeList = requires {
+  { T::count } -> std::convertible_to<std::size_t>;
+  { T::top } -> std::convertible_to<std::size_t>;
+  T::values;
+} && T::values.size() == T::count;
+
+static_assert(LayerSizeList<PaperLayers>);
+
+/// Training settings of a stack: one set for the Gaussian bottom layer, one for the binary layers.
+/// Defaults: 50 epochs of CD-1 each (section 4.1), learning rates 0.001 and 0.1 (units.hpp).
+struct StackTrainOptions {
+  RbmTrainOptions gaussian;
+  RbmTrainOptions bernoulli;
+  friend bool operator==(const StackTrainOptions&, const StackTrainOptions&) = default;
+};
+
+/// What a stack's train() reports.
+struct StackTrainReport {
+  std::vector<EpochStats> epochs;  ///< every completed epoch of every layer, in order
+  bool stopped = false;            ///< the progress callback asked to stop
+};
+
+/// Preallocated per-layer buffers for encoding `rows` segments at a time.
+struct StackWorkspace {
+  std::vector<Matrix<float>> layers;
+};
+
+template <LayerSizeList Layers>
+class EncoderStack {
+ public:
+  static constexpr std::size_t kLayers = Layers::count;
+  static constexpr std::size_t kTopBits = Layers::top;
+
+  EncoderStack() = default;
+  /// An untrained stack for inputs of `input_size` values: all parameters zero.
+  explicit EncoderStack(std::size_t input_size);
+
+  [[nodiscard]] std::size_t input_size() const noexcept { return bottom_.visible(); }
+
+  /// Layer 0, the Gaussian RBM.
+  [[nodiscard]] const GaussianRbm& bottom() const noexcept { return bottom_; }
+  [[nodiscard]] GaussianRbm& bottom() noexcept { return bottom_; }
+  /// Layer l >= 1, a binary RBM (asserted: 1 <= l < kLayers).
+  [[nodiscard]] const BernoulliRbm& upper(std::size_t l) const noexcept {
+    DEEPSIG_ASSERT(l >= 1 && l < kLayers);
+    return upper_[l - 1];
+  }
+  [[nodiscard]] BernoulliRbm& upper(std::size_t l) noexcept {
+    DEEPSIG_ASSERT(l >= 1 && l < kLayers);
+    return upper_[l - 1];
+  }
+
+  /// Greedy layer-wise training on `data` (rows x input_size(), already standardized).
+  /// Every layer is initialized from `rng` before it is trained. If the callback returns false
+  /// the current layer stops and the layers above stay untrained (report.stopped is true).
+  /// `channel` and `name` label the epochs and error messages. Throws training_error (shape,
+  /// divergence: "channel 'torso' layer 2 (bernoulli 128-64) diverged in epoch 7: ...").
+  /// Allocates each layer's output for all rows (rows x hidden floats).
+  StackTrainReport train(MatrixView<const float> data, const StackTrainOptions& options, Rng& rng,
+                         std::size_t channel = 0, std::string_view name = "stack",
+                         const ProgressCallback& progress = {});
+
+  /// out = top-layer probabilities of every input row (input: n x input_size(), out: n x kTopBits),
+  /// mean-field through the layers. Uses `work` (resized on first use, then reused).
+  void top_probabilities(MatrixView<const float> input, MatrixView<float> out, StackWorkspace& work) const;
+
+  friend bool operator==(const EncoderStack&, const EncoderStack&) = default;
+
+ private:
+  GaussianRbm bottom_;
+  std::array<BernoulliRbm, kLayers - 1> upper_{};
+};
+
+// ---- implementation ---------------------------------------------------------------------
+
+template <LayerSizeList Layers>
+EncoderStack<Layers>::EncoderStack(std::size_t input_size) : bottom_(input_size, Layers::values[0]) {
+  for (std::size_t l = 1; l < kLayers; ++l) {
+    upper_[l - 1] = BernoulliRbm(Layers::values[l - 1], Layers::values[l]);
+  }
+}
+
+template <LayerSizeList Layers>
+StackTrainReport EncoderStack<Layers>::train(MatrixView<const float> data, const StackTrainOptions& options,
+                                             Rng& rng, std::size_t channel, std::string_view name,
+                                             const ProgressCallback& progress) {
+  if (data.cols() != input_size()) {
+    throw training_error(std::string(name) + ": training data has " + std::to_string(data.cols()) +
+                         " columns, the stack expects " + std::to_string(input_size()));
+  }
+  StackTrainReport report;
+  auto wrapped = [&](const EpochStats& s) {
+    report.epochs.push_back(s);
+    if (progress && !progress(s)) {
+      report.stopped = true;
+      return false;
+    }
+    return true;
+  };
+  auto label = [&](std::size_t l, std::string_view units, std::size_t v, std::size_t h) {
+    return std::string(name) + " layer " + std::to_string(l) + " (" + std::string(units) + " " +
+           std::to_string(v) + "-" + std::to_string(h) + ")";
+  };
+
+  std::string where = label(0, GaussianUnits::name, bottom_.visible(), bottom_.hidden());
+  bottom_.initialize(rng, options.gaussian.init_stddev);
+  (void)bottom_.train(data, options.gaussian, rng, {where, channel, 0}, wrapped);
+  if (report.stopped) return report;
+
+  // Each layer's probabilities are the next layer's data.
+  Matrix<float> below(data.rows(), bottom_.hidden());
+  bottom_.hidden_probabilities(data, below.view(), options.gaussian.threads);
+  for (std::size_t l = 1; l < kLayers; ++l) {
+    BernoulliRbm& r = upper_[l - 1];
+    where = label(l, BernoulliUnits::name, r.visible(), r.hidden());
+    r.initialize(rng, options.bernoulli.init_stddev);
+    (void)r.train(below.view(), options.bernoulli, rng, {where, channel, l}, wrapped);
+    if (report.stopped) return report;
+    if (l + 1 < kLayers) {
+      Matrix<float> above(data.rows(), r.hidden());
+      r.hidden_probabilities(below.view(), above.view(), options.bernoulli.threads);
+      below = std::move(above);
+    }
+  }
+  return report;
+}
+
+template <LayerSizeList Layers>
+void EncoderStack<Layers>::top_probabilities(MatrixView<const float> input, MatrixView<float> out,
+                                             StackWorkspace& work) const {
+  DEEPSIG_ASSERT(input.cols() == input_size() && out.cols() == kTopBits && out.rows() == input.rows());
+  const std::size_t n = input.rows();
+  if constexpr (kLayers == 1) {
+    bottom_.hidden_probabilities(input, out);
+    return;
+  }
+  work.layers.resize(kLayers - 1);
+  for (std::size_t l = 0; l + 1 < kLayers; ++l) {
+    Matrix<float>& m = work.layers[l];
+    if (m.rows() < n || m.cols() != Layers::values[l]) m.resize(n, Layers::values[l]);
+  }
+  bottom_.hidden_probabilities(input, work.layers[0].view().rows_range(0, n));
+  for (std::size_t l = 1; l < kLayers; ++l) {
+    const MatrixView<const float> in = work.layers[l - 1].view().rows_range(0, n);
+    const MatrixView<float> dst = l + 1 < kLayers ? work.layers[l].view().rows_range(0, n) : out;
+    upper_[l - 1].hidden_probabilities(in, dst);
+  }
+}
+
+DEEPSIG_END_NAMESPACE

@@ -1,0 +1,150 @@
+// deepsig: per-column standardization of training data (zero mean, unit variance).
+//
+// The Gaussian first layer of each channel encoder assumes unit-variance visible units
+// (Wang & Neff section 3.2 with sigma = 1, see units.hpp), so every input column (one DOF at one
+// frame of the unfolded segment, section 3.4) is shifted and scaled by statistics of the training
+// set. The statistics are part of a trained model and saved with it.
+//
+// Constant columns are common in mocap: CMU DOFs that never move in a clip collection, or a root
+// height that a relocation step pins. Their standard deviation is 0; such a column gets std 1, so it
+// maps to 0 instead of NaN. A column counts as constant when its minimum equals its maximum exactly
+// (not by a tolerance: a tiny but real spread is data and is kept).
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "deepsig/config.hpp"
+#include "deepsig/error.hpp"
+#include "deepsig/math/matrix.hpp"
+
+DEEPSIG_BEGIN_NAMESPACE
+
+class Standardizer {
+ public:
+  Standardizer() = default;
+  /// Identity statistics (mean 0, std 1) for `columns` columns.
+  explicit Standardizer(std::size_t columns) : mean_(columns, 0.0f), stddev_(columns, 1.0f) {}
+  /// Given statistics (for loading a model). Sizes must match; every std must be finite and > 0
+  /// (throws training_error otherwise: a loaded model must be usable).
+  Standardizer(std::vector<float> mean, std::vector<float> stddev);
+
+  /// Computes column means and population standard deviations of `data` (rows are samples),
+  /// in double precision. Throws training_error naming the row and column if a value is NaN or
+  /// infinite, or if data has no rows. O(rows * cols); allocates the two statistic vectors.
+  void fit(MatrixView<const float> data);
+
+  /// In place: x = (x - mean) / std for every row. cols must equal size() (asserted).
+  void apply(MatrixView<float> data) const noexcept;
+  /// Copies `from` into `to` standardized (same shapes, asserted). No allocation.
+  void apply(MatrixView<const float> from, MatrixView<float> to) const noexcept;
+  /// In place: x = x * std + mean (the inverse of apply).
+  void invert(MatrixView<float> data) const noexcept;
+
+  [[nodiscard]] std::size_t size() const noexcept { return mean_.size(); }
+  [[nodiscard]] std::span<const float> mean() const noexcept { return mean_; }
+  [[nodiscard]] std::span<const float> stddev() const noexcept { return stddev_; }
+  /// Number of columns fit() found constant (given std 1).
+  [[nodiscard]] std::size_t constant_columns() const noexcept { return constant_; }
+
+  /// Same statistics (constant_columns() is informational and not compared).
+  friend bool operator==(const Standardizer& a, const Standardizer& b) noexcept {
+    return a.mean_ == b.mean_ && a.stddev_ == b.stddev_;
+  }
+
+ private:
+  std::vector<float> mean_;
+  std::vector<float> stddev_;
+  std::size_t constant_ = 0;
+};
+
+// ---- implementation ---------------------------------------------------------------------
+
+inline Standardizer::Standardizer(std::vector<float> mean, std::vector<float> stddev)
+    : mean_(std::move(mean)), stddev_(std::move(stddev)) {
+  if (mean_.size() != stddev_.size()) {
+    throw training_error("standardizer: " + std::to_string(mean_.size()) + " means but " +
+                         std::to_string(stddev_.size()) + " standard deviations");
+  }
+  for (std::size_t c = 0; c < mean_.size(); ++c) {
+    if (!std::isfinite(mean_[c]) || !std::isfinite(stddev_[c]) || !(stddev_[c] > 0.0f)) {
+      throw training_error("standardizer: column " + std::to_string(c) + " has mean " +
+                           std::to_string(mean_[c]) + " and std " + std::to_string(stddev_[c]) +
+                           " (std must be finite and positive)");
+    }
+  }
+}
+
+inline void Standardizer::fit(MatrixView<const float> data) {
+  const std::size_t n = data.rows(), d = data.cols();
+  if (n == 0) throw training_error("standardizer: no training rows");
+  std::vector<double> sum(d, 0.0), lo(d), hi(d);
+  for (std::size_t c = 0; c < d; ++c) lo[c] = hi[c] = data(0, c);
+  for (std::size_t r = 0; r < n; ++r) {
+    const auto row = data.row(r);
+    for (std::size_t c = 0; c < d; ++c) {
+      const float x = row[c];
+      if (!std::isfinite(x)) {
+        throw training_error("standardizer: value at row " + std::to_string(r) + ", column " +
+                             std::to_string(c) + " is not finite");
+      }
+      sum[c] += x;
+      lo[c] = x < lo[c] ? x : lo[c];
+      hi[c] = x > hi[c] ? x : hi[c];
+    }
+  }
+  std::vector<double> mean(d), ss(d, 0.0);
+  for (std::size_t c = 0; c < d; ++c) mean[c] = sum[c] / static_cast<double>(n);
+  // Two passes: the sum of squared deviations is exact enough where E[x^2] - E[x]^2 is not.
+  for (std::size_t r = 0; r < n; ++r) {
+    const auto row = data.row(r);
+    for (std::size_t c = 0; c < d; ++c) {
+      const double dev = row[c] - mean[c];
+      ss[c] += dev * dev;
+    }
+  }
+  mean_.assign(d, 0.0f);
+  stddev_.assign(d, 1.0f);
+  constant_ = 0;
+  for (std::size_t c = 0; c < d; ++c) {
+    const auto sd = static_cast<float>(std::sqrt(ss[c] / static_cast<double>(n)));
+    if (lo[c] == hi[c]) {
+      mean_[c] = static_cast<float>(lo[c]);  // exact, so the column maps to exactly 0
+      ++constant_;
+    } else {
+      mean_[c] = static_cast<float>(mean[c]);
+      if (sd > 0.0f && std::isfinite(sd)) stddev_[c] = sd;  // else 1 (underflow guard)
+    }
+  }
+}
+
+inline void Standardizer::apply(MatrixView<float> data) const noexcept {
+  DEEPSIG_ASSERT(data.cols() == size());
+  for (std::size_t r = 0; r < data.rows(); ++r) {
+    const auto row = data.row(r);
+    for (std::size_t c = 0; c < row.size(); ++c) row[c] = (row[c] - mean_[c]) / stddev_[c];
+  }
+}
+
+inline void Standardizer::apply(MatrixView<const float> from, MatrixView<float> to) const noexcept {
+  DEEPSIG_ASSERT(from.cols() == size() && to.cols() == size() && from.rows() == to.rows());
+  for (std::size_t r = 0; r < from.rows(); ++r) {
+    const auto in = from.row(r);
+    const auto out = to.row(r);
+    for (std::size_t c = 0; c < in.size(); ++c) out[c] = (in[c] - mean_[c]) / stddev_[c];
+  }
+}
+
+inline void Standardizer::invert(MatrixView<float> data) const noexcept {
+  DEEPSIG_ASSERT(data.cols() == size());
+  for (std::size_t r = 0; r < data.rows(); ++r) {
+    const auto row = data.row(r);
+    for (std::size_t c = 0; c < row.size(); ++c) row[c] = row[c] * stddev_[c] + mean_[c];
+  }
+}
+
+DEEPSIG_END_NAMESPACE

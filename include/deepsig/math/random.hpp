@@ -1,0 +1,183 @@
+// deepsig: a small, fast, seedable random number generator with portable distributions.
+//
+// `Rng` is xoshiro256** (Blackman and Vigna, 2018; period 2^256 - 1, 32 bytes of state) seeded
+// from one uint64 through splitmix64, as its authors recommend. It is always passed explicitly
+// (there is no global generator), so a training run is reproduced exactly by its seed.
+//
+// Why not <random>'s distributions: std::uniform_real_distribution, std::normal_distribution and
+// std::shuffle are specified only in what they produce statistically; libstdc++, libc++ and the
+// MSVC STL produce different sequences from the same engine. Every distribution here is written
+// out, so the same seed gives the same numbers with every standard library.
+//
+// Portability of the floating-point results: the uniform, bernoulli and shuffle functions use
+// integer arithmetic and exact conversions only, and are bit-identical everywhere. `normal()` also
+// uses only +, -, *, / and sqrt (all correctly rounded by IEEE-754) and a logarithm written here
+// instead of std::log (whose last bit differs between C libraries); it is bit-identical on every
+// platform as long as the compiler does not contract a*b+c into fused multiply-adds. GCC does
+// contract when it targets FMA hardware (-march=native, -mfma); add -ffp-contract=off if models
+// must be bit-identical across such builds.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <utility>
+
+#include "deepsig/config.hpp"
+
+DEEPSIG_BEGIN_NAMESPACE
+
+/// One step of splitmix64: advances `state` and returns the next output. Used to expand a
+/// seed into generator state and to derive independent seeds (for example one per channel).
+constexpr std::uint64_t splitmix64(std::uint64_t& state) noexcept {
+  std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+/// A seed derived from `seed` and a stream index, so that parallel workers (channels, threads)
+/// get independent, reproducible generators regardless of scheduling.
+constexpr std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t stream) noexcept {
+  std::uint64_t s = seed ^ (0xD1B54A32D192ED03ull * (stream + 1));
+  return splitmix64(s);
+}
+
+/// xoshiro256** with portable distributions. Satisfies std::uniform_random_bit_generator, so it
+/// can also drive <random> distributions (which are then not portable, see above).
+/// Not thread-safe: give each thread its own Rng (see derive_seed).
+class Rng {
+ public:
+  using result_type = std::uint64_t;
+
+  /// Seeds the state with four splitmix64 outputs of `seed` (never all zero).
+  constexpr explicit Rng(std::uint64_t seed = 0x5EED5EED5EED5EEDull) noexcept { reseed(seed); }
+
+  constexpr void reseed(std::uint64_t seed) noexcept {
+    std::uint64_t s = seed;
+    for (auto& word : state_) word = splitmix64(s);
+    has_spare_ = false;
+    spare_ = 0.0;
+  }
+
+  static constexpr result_type min() noexcept { return 0; }
+  static constexpr result_type max() noexcept { return std::numeric_limits<result_type>::max(); }
+
+  /// The next 64 random bits. O(1).
+  constexpr result_type operator()() noexcept { return next_u64(); }
+  constexpr std::uint64_t next_u64() noexcept {
+    const std::uint64_t result = rotl(state_[1] * 5, 7) * 9;
+    const std::uint64_t t = state_[1] << 17;
+    state_[2] ^= state_[0];
+    state_[3] ^= state_[1];
+    state_[1] ^= state_[2];
+    state_[0] ^= state_[3];
+    state_[2] ^= t;
+    state_[3] = rotl(state_[3], 45);
+    return result;
+  }
+
+  /// Uniform in [0, 1) with 24 random bits (every float of the form k * 2^-24). Exact.
+  constexpr float uniform_float() noexcept {
+    return static_cast<float>(next_u64() >> 40) * 0x1.0p-24f;
+  }
+  /// Uniform in [0, 1) with 53 random bits. Exact.
+  constexpr double uniform_double() noexcept {
+    return static_cast<double>(next_u64() >> 11) * 0x1.0p-53;
+  }
+  /// Uniform in [lo, hi).
+  constexpr double uniform(double lo, double hi) noexcept { return lo + (hi - lo) * uniform_double(); }
+
+  /// Uniform integer in [0, bound), unbiased (Lemire's multiply-and-reject). bound must be > 0.
+  constexpr std::uint64_t below(std::uint64_t bound) noexcept {
+    DEEPSIG_ASSERT(bound > 0);
+    // 128-bit product via 32-bit halves (portable: no __int128 on MSVC).
+    for (;;) {
+      const std::uint64_t x = next_u64();
+      std::uint64_t hi = 0;
+      const std::uint64_t lo = mul128(x, bound, hi);
+      if (lo >= bound) return hi;
+      const std::uint64_t threshold = (0 - bound) % bound;  // 2^64 mod bound
+      if (lo >= threshold) return hi;
+    }
+  }
+
+  /// true with probability p (p outside [0, 1] is clamped by the comparison).
+  constexpr bool bernoulli(float p) noexcept { return uniform_float() < p; }
+
+  /// Standard normal N(0, 1), Marsaglia's polar method (two values per accepted pair; the
+  /// second is kept for the next call). See the header comment on portability.
+  double normal() noexcept {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    for (;;) {
+      const double u = 2.0 * uniform_double() - 1.0;
+      const double v = 2.0 * uniform_double() - 1.0;
+      const double s = u * u + v * v;
+      if (s >= 1.0 || s == 0.0) continue;
+      const double factor = std::sqrt(-2.0 * portable_log(s) / s);
+      spare_ = v * factor;
+      has_spare_ = true;
+      return u * factor;
+    }
+  }
+  /// N(mean, stddev^2).
+  double normal(double mean, double stddev) noexcept { return mean + stddev * normal(); }
+
+  /// Natural logarithm of x > 0 using only IEEE-exact operations (frexp, +, *, /), accurate to
+  /// about 1 ulp; used by normal() so that it does not depend on the C library's log.
+  static double portable_log(double x) noexcept {
+    int e = 0;
+    double m = std::frexp(x, &e);  // x = m * 2^e, m in [0.5, 1), exact
+    if (m < 0.70710678118654752440) {
+      m *= 2.0;
+      --e;
+    }
+    // log(m) = 2 atanh(s), s = (m - 1) / (m + 1), |s| <= 0.1716, so s^2 <= 0.0295 and 12 terms
+    // of the odd series reach double precision.
+    const double s = (m - 1.0) / (m + 1.0);
+    const double s2 = s * s;
+    double term = s;
+    double sum = 0.0;
+    for (int k = 1; k <= 25; k += 2) {
+      sum += term / k;
+      term *= s2;
+    }
+    constexpr double kLn2 = 0.693147180559945309417232121458176568;
+    return 2.0 * sum + static_cast<double>(e) * kLn2;
+  }
+
+ private:
+  static constexpr std::uint64_t rotl(std::uint64_t x, int k) noexcept {
+    return (x << k) | (x >> (64 - k));
+  }
+  static constexpr std::uint64_t mul128(std::uint64_t a, std::uint64_t b, std::uint64_t& hi) noexcept {
+    const std::uint64_t a_lo = a & 0xffffffffu, a_hi = a >> 32;
+    const std::uint64_t b_lo = b & 0xffffffffu, b_hi = b >> 32;
+    const std::uint64_t p0 = a_lo * b_lo, p1 = a_lo * b_hi, p2 = a_hi * b_lo, p3 = a_hi * b_hi;
+    const std::uint64_t mid = (p0 >> 32) + (p1 & 0xffffffffu) + (p2 & 0xffffffffu);
+    hi = p3 + (p1 >> 32) + (p2 >> 32) + (mid >> 32);
+    return (mid << 32) | (p0 & 0xffffffffu);
+  }
+
+  std::array<std::uint64_t, 4> state_{};
+  double spare_ = 0.0;
+  bool has_spare_ = false;
+};
+
+/// Fisher-Yates shuffle driven by `rng` (portable, unlike std::shuffle). O(n), no allocation.
+template <class T>
+void shuffle(std::span<T> items, Rng& rng) noexcept {
+  for (std::size_t i = items.size(); i > 1; --i) {
+    const auto j = static_cast<std::size_t>(rng.below(i));
+    using std::swap;
+    swap(items[i - 1], items[j]);
+  }
+}
+
+DEEPSIG_END_NAMESPACE

@@ -1,0 +1,210 @@
+// deepsig: compile-time skeleton layouts, the map from a skeleton's DOFs to the paper's channels.
+//
+// Wang & Neff (MIG 2015), section 4.1, split the 62 DOFs of the CMU skeleton into five channels
+// (left arm, right arm, left leg, right leg, torso of 7, 7, 4, 4 and 15 DOFs) and encode each
+// channel with its own autoencoder. A *layout* is that split written down as `constexpr` data,
+// so the channel sizes are compile-time constants the encoders can be shaped by, and the data
+// is checked by the compiler:
+//
+//   struct MyLayout {
+//     static constexpr std::string_view name = "my_rig";
+//     static constexpr std::array<DofRef, N> dofs{...};             // every DOF of the rig
+//     static constexpr std::array<std::uint16_t, M> channel_dofs{...};  // indices into dofs,
+//                                                                    // grouped by channel
+//     static constexpr std::array<ChannelDef, C> channels{...};     // partition of channel_dofs
+//   };
+//   static_assert(SkeletonLayout<MyLayout>);    // the members exist with these types
+//   static_assert(layout_is_valid<MyLayout>()); // the data is consistent (see layout_problem)
+//
+// `dof_indices` and `make_channels` build `channel_dofs` and `channels` from bone names and
+// channel sizes, so a layout never spells a raw index. CmuLayout (motion/cmu_layout.hpp) is
+// the paper's layout; docs/layout.md shows how to write one for another rig.
+//
+// At run time a `LayoutMap<L>` binds a layout to one `Skeleton` by bone and DOF names, once,
+// and then copies channel values out of motion frames with no look-ups and no allocation.
+//
+// Layouts are plain constexpr arrays, not type lists: instantiating a layout costs the
+// compiler a few constant evaluations, not a recursive template expansion.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <concepts>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <type_traits>
+
+#include "deepsig/config.hpp"
+#include "deepsig/error.hpp"
+#include "deepsig/motion/skeleton.hpp"
+
+DEEPSIG_BEGIN_NAMESPACE
+
+/// One DOF of a layout, named by the bone that owns it and its kind (for example
+/// {"lhumerus", DofKind::rx}). Matched against Skeleton joint names exactly (case-sensitive).
+struct DofRef {
+  std::string_view bone;
+  DofKind kind = DofKind::rx;
+  friend constexpr bool operator==(const DofRef&, const DofRef&) = default;
+};
+
+/// One channel: `size` consecutive entries of `channel_dofs` starting at `first`.
+struct ChannelDef {
+  std::string_view name;
+  std::uint16_t first = 0;
+  std::uint16_t size = 0;
+};
+
+/// A channel's name and size, for `make_channels`.
+struct ChannelSpec {
+  std::string_view name;
+  std::uint16_t size = 0;
+};
+
+namespace detail {
+template <class T, class Elem>
+struct IsStdArrayOf : std::false_type {};
+template <class Elem, std::size_t N>
+struct IsStdArrayOf<std::array<Elem, N>, Elem> : std::true_type {};
+template <class T, class Elem>
+inline constexpr bool kIsStdArrayOf = IsStdArrayOf<std::remove_cv_t<T>, Elem>::value;
+}  // namespace detail
+
+/// What a layout type provides: static constexpr `name` (convertible to std::string_view),
+/// `dofs` (std::array<DofRef, N>), `channel_dofs` (std::array<std::uint16_t, M>) and
+/// `channels` (std::array<ChannelDef, C>), all usable in constant expressions. The concept
+/// checks the shape only; `layout_is_valid` checks the contents.
+template <class L>
+concept SkeletonLayout =
+    requires {
+      { L::name } -> std::convertible_to<std::string_view>;
+      typename std::integral_constant<std::size_t, std::string_view(L::name).size()>;
+      typename std::integral_constant<std::size_t, L::dofs.size()>;
+      typename std::integral_constant<std::size_t, L::channel_dofs.size()>;
+      typename std::integral_constant<std::size_t, L::channels.size()>;
+    } && detail::kIsStdArrayOf<decltype(L::dofs), DofRef> &&
+    detail::kIsStdArrayOf<decltype(L::channel_dofs), std::uint16_t> &&
+    detail::kIsStdArrayOf<decltype(L::channels), ChannelDef>;
+
+/// The first thing wrong with a layout's data, in the order `layout_problem` checks.
+enum class LayoutProblem : std::uint8_t {
+  none = 0,
+  empty_layout_name,         ///< `name` is empty
+  no_dofs,                   ///< `dofs` is empty
+  empty_bone_name,           ///< a DofRef has an empty bone name
+  duplicate_dof,             ///< two entries of `dofs` name the same bone and kind
+  too_many_dofs,             ///< more DOFs than a uint16 index can address
+  no_channels,               ///< `channels` is empty
+  empty_channel_name,        ///< a channel has an empty name
+  duplicate_channel_name,    ///< two channels share a name
+  empty_channel,             ///< a channel has size 0
+  channels_out_of_order,     ///< a channel does not start where the previous one ends
+  channels_do_not_cover,     ///< the channels do not end exactly at channel_dofs.size()
+  dof_index_out_of_range,    ///< an entry of channel_dofs is >= dofs.size()
+  dof_used_twice,            ///< a DOF appears twice in channel_dofs
+};
+
+/// A one-line English description of a problem ("" for none).
+constexpr std::string_view describe(LayoutProblem p) noexcept;
+
+/// The first problem in L's data, or LayoutProblem::none. Usable in static_assert and in
+/// tests of deliberately broken layouts.
+template <SkeletonLayout L>
+consteval LayoutProblem layout_problem();
+
+/// True when L's data is consistent: DOFs named and unique, channels non-empty, uniquely
+/// named, tiling channel_dofs exactly in order, every index in range and no DOF used twice.
+/// When it is not, compilation fails inside this function with a call to a function named
+/// after the problem (for example `layout_error_dof_used_twice`), which compilers print.
+template <SkeletonLayout L>
+consteval bool layout_is_valid();
+
+template <SkeletonLayout L>
+inline constexpr std::size_t kChannelCount = L::channels.size();
+template <SkeletonLayout L>
+inline constexpr std::size_t kLayoutDofCount = L::dofs.size();
+/// Total DOFs over all channels (the layout DOFs that feed the encoders).
+template <SkeletonLayout L>
+inline constexpr std::size_t kChannelDofCount = L::channel_dofs.size();
+
+/// Number of DOFs in channel c. Precondition: c < kChannelCount<L>.
+template <SkeletonLayout L>
+constexpr std::size_t channel_size(std::size_t c) noexcept {
+  DEEPSIG_ASSERT(c < L::channels.size());
+  return L::channels[c].size;
+}
+
+/// The largest channel's size (for buffers that hold any one channel).
+template <SkeletonLayout L>
+inline constexpr std::size_t kMaxChannelSize = [] {
+  std::size_t m = 0;
+  for (const ChannelDef& c : L::channels) m = (std::max)(m, static_cast<std::size_t>(c.size));
+  return m;
+}();
+
+/// Index of the channel called `name`; compilation fails if there is none.
+template <SkeletonLayout L>
+consteval std::size_t channel_index(std::string_view name);
+
+/// Builds `channel_dofs`: the index in `dofs` of every DofRef in `wanted`, in order.
+/// Compilation fails (in `layout_error_dof_not_in_layout`) if one is not in `dofs`.
+template <std::size_t N, std::size_t M>
+consteval std::array<std::uint16_t, M> dof_indices(const std::array<DofRef, N>& dofs,
+                                                   const std::array<DofRef, M>& wanted);
+
+/// Builds `channels` from names and sizes, laying them out back to back from index 0.
+template <std::size_t C>
+consteval std::array<ChannelDef, C> make_channels(const std::array<ChannelSpec, C>& specs);
+
+/// A layout bound to one runtime skeleton: the frame index of every layout DOF, found once by
+/// bone and DOF name. Copyable, no heap memory (two fixed arrays).
+template <SkeletonLayout L>
+class LayoutMap {
+  static_assert(layout_is_valid<L>(), "the layout's data is inconsistent");
+
+ public:
+  using Layout = L;
+
+  /// Finds every DOF of L in `s`. O(layout DOFs x joints). Throws skeleton_error, naming the
+  /// skeleton, the missing bone or DOF and the layout, for example
+  ///   skeleton 'VICON' has no bone 'lhumerus' (needed by layout 'cmu62')
+  ///   skeleton 'VICON' bone 'lhumerus' has no DOF 'rx' (needed by layout 'cmu62')
+  explicit LayoutMap(const Skeleton& s);
+
+  /// Index into a Motion frame of layout DOF `layout_dof` (an index into L::dofs).
+  [[nodiscard]] std::size_t frame_index(std::size_t layout_dof) const noexcept {
+    DEEPSIG_ASSERT(layout_dof < frame_index_.size());
+    return frame_index_[layout_dof];
+  }
+
+  /// Frame indices of channel c's DOFs, in channel_dofs order.
+  [[nodiscard]] std::span<const std::uint32_t> channel_indices(std::size_t c) const noexcept {
+    DEEPSIG_ASSERT(c < L::channels.size());
+    return {channel_frame_index_.data() + L::channels[c].first, L::channels[c].size};
+  }
+
+  /// Values per frame of the skeleton this map was built for.
+  [[nodiscard]] std::size_t skeleton_dof_count() const noexcept { return skeleton_dofs_; }
+
+  /// Copies channel c's values of one frame, in channel_dofs order, into out.
+  /// Preconditions (DEEPSIG_ASSERT): frame.size() == skeleton_dof_count(), c < kChannelCount<L>,
+  /// out.size() == channel_size<L>(c). O(channel size), no allocation.
+  void channel_values(std::span<const double> frame, std::size_t c, std::span<double> out) const noexcept {
+    DEEPSIG_ASSERT(frame.size() == skeleton_dofs_);
+    const std::span<const std::uint32_t> idx = channel_indices(c);
+    DEEPSIG_ASSERT(out.size() == idx.size());
+    for (std::size_t k = 0; k < idx.size(); ++k) out[k] = frame[idx[k]];
+  }
+
+ private:
+  std::array<std::uint32_t, L::dofs.size()> frame_index_{};
+  std::array<std::uint32_t, L::channel_dofs.size()> channel_frame_index_{};
+  std::size_t skeleton_dofs_ = 0;
+};
+
+DEEPSIG_END_NAMESPACE
+
+#include "deepsig/motion/detail/layout_impl.hpp"

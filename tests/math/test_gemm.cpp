@@ -1,0 +1,265 @@
+// Tests for deepsig/math/gemm.hpp: the blocked products (vector and plain-loop kernels)
+// against the reference triple loop on seeded random shapes, strided views, alpha/beta
+// variants, and bit-identical results across thread counts.
+#include <deepsig/math/gemm.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace {
+
+using deepsig::GemmOptions;
+using deepsig::Matrix;
+using deepsig::MatrixView;
+namespace dg = deepsig::detail::gemm;
+
+enum class Form { nn, tn, nt };
+
+const char* name(Form f) { return f == Form::nn ? "nn" : (f == Form::tn ? "tn" : "nt"); }
+
+template <class S>
+void fill_random(MatrixView<S> m, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (std::size_t r = 0; r < m.rows(); ++r)
+    for (S& x : m.row(r)) x = static_cast<S>(u(rng));
+}
+
+// Operands of one product, stored inside larger parents (offset 1 row, 2 columns, 3 extra
+// columns of stride) so every view is strided and the parents' borders can be checked.
+template <class S>
+struct Problem {
+  Form form;
+  std::size_t m, n, k;
+  Matrix<S> pa, pb, pc;  // parents
+  MatrixView<const S> a, b;
+  MatrixView<S> c;
+
+  Problem(Form f, std::size_t m_, std::size_t n_, std::size_t k_, std::mt19937& rng) : form(f), m(m_), n(n_), k(k_) {
+    const std::size_t ar = f == Form::tn ? k : m, ac = f == Form::tn ? m : k;
+    const std::size_t br = f == Form::nt ? n : k, bc = f == Form::nt ? k : n;
+    pa = Matrix<S>(ar + 2, ac + 5);
+    pb = Matrix<S>(br + 2, bc + 5);
+    pc = Matrix<S>(m + 2, n + 5);
+    fill_random(pa.view(), rng);
+    fill_random(pb.view(), rng);
+    fill_random(pc.view(), rng);
+    a = pa.view().block(1, 2, ar, ac);
+    b = pb.view().block(1, 2, br, bc);
+    c = pc.view().block(1, 2, m, n);
+  }
+};
+
+template <class S>
+void run_fast(Form f, MatrixView<const S> a, MatrixView<const S> b, MatrixView<S> c, S alpha, S beta, GemmOptions o) {
+  switch (f) {
+    case Form::nn: deepsig::gemm_nn(a, b, c, alpha, beta, o); break;
+    case Form::tn: deepsig::gemm_tn(a, b, c, alpha, beta, o); break;
+    case Form::nt: deepsig::gemm_nt(a, b, c, alpha, beta, o); break;
+  }
+}
+
+template <class S, bool Vector>
+void run_kernel(Form f, MatrixView<const S> a, MatrixView<const S> b, MatrixView<S> c, S alpha, S beta, GemmOptions o) {
+  const dg::Op ta = f == Form::tn ? dg::Op::t : dg::Op::n;
+  const dg::Op tb = f == Form::nt ? dg::Op::t : dg::Op::n;
+  dg::product_with<S, Vector>(a, ta, b, tb, c, alpha, beta, o);
+}
+
+template <class S>
+void run_reference(Form f, MatrixView<const S> a, MatrixView<const S> b, MatrixView<S> c, S alpha, S beta) {
+  switch (f) {
+    case Form::nn: deepsig::gemm_reference_nn(a, b, c, alpha, beta); break;
+    case Form::tn: deepsig::gemm_reference_tn(a, b, c, alpha, beta); break;
+    case Form::nt: deepsig::gemm_reference_nt(a, b, c, alpha, beta); break;
+  }
+}
+
+// Element-wise comparison with a tolerance that grows with k: both sides sum k products of
+// magnitude <= |alpha| in different orders.
+template <class S>
+void expect_close(const Matrix<S>& got, const Matrix<S>& want, std::size_t k, double scale, const std::string& what) {
+  const double eps = static_cast<double>(std::numeric_limits<S>::epsilon());
+  const double tol = 4.0 * eps * static_cast<double>(k + 2) * scale;
+  std::size_t bad = 0;
+  for (std::size_t i = 0; i < got.size() && bad < 5; ++i) {
+    const double d = std::fabs(static_cast<double>(got.data()[i]) - static_cast<double>(want.data()[i]));
+    if (!(d <= tol)) {
+      ++bad;
+      ADD_FAILURE() << what << ": element " << i << " got " << got.data()[i] << " want " << want.data()[i]
+                    << " (tol " << tol << ")";
+    }
+  }
+}
+
+// Runs one problem with the given runner and compares the whole parent of C (so elements
+// outside C's block must be bit-identical to the reference's, i.e. untouched).
+template <class S, class Runner>
+void check_problem(Form f, std::size_t m, std::size_t n, std::size_t k, S alpha, S beta, std::mt19937& rng,
+                   Runner run) {
+  Problem<S> p(f, m, n, k, rng);
+  Matrix<S> want = p.pc;
+  const Matrix<S> before = p.pc;
+  MatrixView<S> want_c = want.view().block(1, 2, m, n);
+  run_reference<S>(f, p.a, p.b, want_c, alpha, beta);
+  run(f, p.a, p.b, p.c, alpha, beta);
+  const std::string what = std::string(name(f)) + " m=" + std::to_string(m) + " n=" + std::to_string(n) +
+                           " k=" + std::to_string(k) + " alpha=" + std::to_string(alpha) +
+                           " beta=" + std::to_string(beta);
+  const double scale = std::fabs(static_cast<double>(alpha)) + std::fabs(static_cast<double>(beta));
+  expect_close(p.pc, want, k, scale, what);
+  for (std::size_t r = 0; r < m + 2; ++r)
+    for (std::size_t c = 0; c < n + 5; ++c)
+      if (r < 1 || r >= m + 1 || c < 2 || c >= n + 2) {
+        EXPECT_EQ(p.pc(r, c), before(r, c)) << what << ": outside element " << r << "," << c << " changed";
+      }
+}
+
+const std::size_t kSizes[] = {1, 7, 33, 750};
+
+template <class S, class Runner>
+void sweep_sizes(Runner run, unsigned seed) {
+  std::mt19937 rng(seed);
+  for (Form f : {Form::nn, Form::tn, Form::nt})
+    for (std::size_t m : kSizes)
+      for (std::size_t n : kSizes)
+        for (std::size_t k : kSizes) {
+          // 750^3 in the reference loop is slow under sanitizers; every other mix is run.
+          if (m == 750 && n == 750 && k == 750) continue;
+          check_problem<S>(f, m, n, k, S(1), S(1), rng, run);
+        }
+}
+
+TEST(Gemm, AllSizeMixesFloat) {
+  sweep_sizes<float>(
+      [](Form f, MatrixView<const float> a, MatrixView<const float> b, MatrixView<float> c, float al, float be) {
+        run_fast<float>(f, a, b, c, al, be, {});
+      },
+      1u);
+}
+
+TEST(Gemm, AllSizeMixesDouble) {
+  sweep_sizes<double>(
+      [](Form f, MatrixView<const double> a, MatrixView<const double> b, MatrixView<double> c, double al, double be) {
+        run_fast<double>(f, a, b, c, al, be, {});
+      },
+      2u);
+}
+
+TEST(Gemm, PlainLoopKernelAllSizeMixes) {
+  sweep_sizes<float>(
+      [](Form f, MatrixView<const float> a, MatrixView<const float> b, MatrixView<float> c, float al, float be) {
+        run_kernel<float, false>(f, a, b, c, al, be, {});
+      },
+      3u);
+}
+
+TEST(Gemm, PlainLoopKernelAllSizeMixesDouble) {
+  sweep_sizes<double>(
+      [](Form f, MatrixView<const double> a, MatrixView<const double> b, MatrixView<double> c, double al, double be) {
+        run_kernel<double, false>(f, a, b, c, al, be, {});
+      },
+      6u);
+}
+
+#if defined(__GNUC__)
+// The default kernel depends on compiler and flags; both kernels are checked explicitly.
+TEST(Gemm, VectorKernelAllSizeMixes) {
+  sweep_sizes<float>(
+      [](Form f, MatrixView<const float> a, MatrixView<const float> b, MatrixView<float> c, float al, float be) {
+        run_kernel<float, true>(f, a, b, c, al, be, {});
+      },
+      7u);
+  sweep_sizes<double>(
+      [](Form f, MatrixView<const double> a, MatrixView<const double> b, MatrixView<double> c, double al, double be) {
+        run_kernel<double, true>(f, a, b, c, al, be, {});
+      },
+      4u);
+}
+#endif
+
+TEST(Gemm, AlphaBetaVariants) {
+  std::mt19937 rng(5);
+  const float alphas[] = {1.0f, -0.5f, 0.0f, 2.0f};
+  const float betas[] = {1.0f, 0.0f, 0.25f, -1.0f};
+  for (Form f : {Form::nn, Form::tn, Form::nt})
+    for (float al : alphas)
+      for (float be : betas)
+        for (std::size_t k : {std::size_t{0}, std::size_t{5}, std::size_t{300}, std::size_t{600}})  // 0, < kc, > kc
+          check_problem<float>(f, 37, 45, k, al, be, rng,
+                               [](Form ff, MatrixView<const float> a, MatrixView<const float> b, MatrixView<float> c,
+                                  float a1, float b1) { run_fast<float>(ff, a, b, c, a1, b1, {}); });
+}
+
+TEST(Gemm, BetaZeroIgnoresNaNInC) {
+  Matrix<float> a(9, 11, 1.0f), b(11, 35, 0.5f);
+  Matrix<float> c(9, 35, std::numeric_limits<float>::quiet_NaN());
+  deepsig::gemm_nn(a, b, c, 2.0f, 0.0f);
+  for (std::size_t i = 0; i < c.size(); ++i) EXPECT_EQ(c.data()[i], 11.0f);
+  Matrix<float> r(9, 35, std::numeric_limits<float>::quiet_NaN());
+  deepsig::gemm_reference_nn(a, b, r, 2.0f, 0.0f);
+  EXPECT_EQ(r, c);
+}
+
+TEST(Gemm, EmptyDimensions) {
+  Matrix<float> a(0, 5), b(5, 3), c(0, 3);
+  deepsig::gemm_nn(a, b, c);  // nothing to do
+  EXPECT_TRUE(c.empty());
+  Matrix<float> a2(4, 0), b2(0, 3), c2(4, 3, 2.0f);
+  deepsig::gemm_nn(a2, b2, c2, 1.0f, 0.5f);  // k == 0: C = beta * C
+  for (std::size_t i = 0; i < c2.size(); ++i) EXPECT_EQ(c2.data()[i], 1.0f);
+  deepsig::gemm_nn(a2, b2, c2, 1.0f, 0.0f);
+  for (std::size_t i = 0; i < c2.size(); ++i) EXPECT_EQ(c2.data()[i], 0.0f);
+}
+
+// Results must not depend on the thread count, bit for bit: same model for the same seed.
+template <class S>
+void check_threads_bit_identical(Form f, std::size_t m, std::size_t n, std::size_t k, unsigned seed) {
+  std::mt19937 rng(seed);
+  Problem<S> p(f, m, n, k, rng);
+  Matrix<S> c1 = p.pc, c2 = p.pc, c3 = p.pc;
+  run_fast<S>(f, p.a, p.b, c1.view().block(1, 2, m, n), S(0.75), S(-0.5), {1});
+  run_fast<S>(f, p.a, p.b, c2.view().block(1, 2, m, n), S(0.75), S(-0.5), {2});
+  run_fast<S>(f, p.a, p.b, c3.view().block(1, 2, m, n), S(0.75), S(-0.5), {3});
+  EXPECT_TRUE(c1 == c2) << name(f) << " " << m << "x" << n << "x" << k << ": 1 vs 2 threads differ";
+  EXPECT_TRUE(c1 == c3) << name(f) << " " << m << "x" << n << "x" << k << ": 1 vs 3 threads differ";
+  // And the threaded result is still right.
+  Matrix<S> want = p.pc;
+  run_reference<S>(f, p.a, p.b, want.view().block(1, 2, m, n), S(0.75), S(-0.5));
+  expect_close(c2, want, k, 1.25, std::string("threads=2 ") + name(f));
+}
+
+TEST(Gemm, ThreadCountDoesNotChangeBits) {
+  unsigned seed = 10;
+  for (Form f : {Form::nn, Form::tn, Form::nt}) {
+    check_threads_bit_identical<float>(f, 750, 200, 300, seed++);  // splits rows
+    check_threads_bit_identical<float>(f, 33, 750, 300, seed++);   // splits columns
+    check_threads_bit_identical<float>(f, 101, 97, 601, seed++);   // ragged edges, k > kc
+    check_threads_bit_identical<double>(f, 257, 129, 77, seed++);
+  }
+}
+
+TEST(Gemm, OwningAndFixedMatricesAsOperands) {
+  Matrix<double> a(2, 3), b(3, 2), c(2, 2);
+  for (std::size_t i = 0; i < 6; ++i) {
+    a.data()[i] = static_cast<double>(i + 1);  // [1 2 3; 4 5 6]
+    b.data()[i] = static_cast<double>(i % 2);  // [0 1; 0 1; 0 1]
+  }
+  deepsig::gemm_nn(a, b, c, 1.0, 0.0);
+  EXPECT_EQ(c(0, 0), 0.0);
+  EXPECT_EQ(c(0, 1), 6.0);
+  EXPECT_EQ(c(1, 1), 15.0);
+  deepsig::FixedMatrix<double, 2, 2> f;
+  deepsig::gemm_tn(a.view().block(0, 0, 2, 2), c, f, 1.0, 0.0);  // [1 4; 2 5]^T-ish check
+  // A^T C with A[:, 0:2] = [1 2; 4 5], C = [0 6; 0 15]: row 0 = [0, 1*6 + 4*15]
+  EXPECT_EQ(f(0, 1), 66.0);
+  EXPECT_EQ(f(1, 1), 2.0 * 6 + 5.0 * 15);
+  EXPECT_EQ(f(0, 0), 0.0);
+}
+
+}  // namespace

@@ -1,0 +1,350 @@
+// Tests for motion/convert.hpp: both directions keep forward kinematics (synthetic skeletons
+// with axis rotations, every rotation order and sibling offsets that differ; the CMU/HDM05
+// corpus when DEEPSIG_DATA is set), the documented structure of the results, known poses,
+// and the text round trips through the writers and readers.
+#include "deepsig/motion/convert.hpp"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "deepsig/motion/fk.hpp"
+#include "motion/kin_fixtures.hpp"
+
+#if __has_include("deepsig/io/asf.hpp") && __has_include("deepsig/io/amc.hpp")
+#include "deepsig/io/amc.hpp"
+#include "deepsig/io/asf.hpp"
+#define KIN_HAVE_ASF 1
+#endif
+#if __has_include("deepsig/io/bvh.hpp")
+#include "deepsig/io/bvh.hpp"
+#define KIN_HAVE_BVH 1
+#endif
+
+namespace {
+
+using namespace deepsig;
+using kin_test::end_site;
+using kin_test::joint;
+using kin_test::max_abs_diff;
+using kin_test::max_position_error;
+
+std::vector<std::int64_t> identity_map(const Skeleton& s) {
+  std::vector<std::int64_t> m(s.joint_count());
+  for (std::size_t i = 0; i < m.size(); ++i) m[i] = static_cast<std::int64_t>(i);
+  return m;
+}
+
+/// Where each joint of `from` went in `to` after bvh_to_asf (and any text round trip): the
+/// root is joint 0, bones keep their names, an end site of P is "<P>_end" under P or, when P
+/// had other children, "<P>_end_offset_end" under the intermediate "<P>_end_offset".
+std::vector<std::int64_t> name_map(const Skeleton& from, const Skeleton& to) {
+  std::vector<std::int64_t> m(from.joint_count(), -1);
+  for (std::size_t i = 0; i < from.joint_count(); ++i) {
+    const Joint& j = from.joint(i);
+    if (i == 0) {
+      m[i] = 0;
+    } else if (!j.end_site) {
+      const auto k = to.find_joint(j.name);
+      if (k) m[i] = static_cast<std::int64_t>(*k);
+    } else {
+      const std::string p = from.joint(static_cast<std::size_t>(j.parent)).name;
+      for (const std::string& want : {p + "_end", p + "_end_offset_end"}) {
+        for (std::size_t k = 0; k < to.joint_count() && m[i] < 0; ++k) {
+          if (to.joint(k).end_site && to.joint(k).name == want) m[i] = static_cast<std::int64_t>(k);
+        }
+      }
+    }
+    EXPECT_GE(m[i], 0) << "joint '" << j.name << "' has no counterpart";
+  }
+  return m;
+}
+
+/// write_asf's precondition, checked exactly: a child starts at its parent's bone end.
+void expect_asf_shaped(const Skeleton& s) {
+  for (std::size_t i = 1; i < s.joint_count(); ++i) {
+    const Joint& j = s.joint(i);
+    const Joint& p = s.joint(static_cast<std::size_t>(j.parent));
+    const Vec3 expected = j.parent == 0 ? Vec3{} : p.direction * p.length;
+    EXPECT_EQ(j.offset, expected) << j.name;
+    if (j.end_site) {
+      std::size_t siblings = 0;
+      for (std::size_t k = 1; k < s.joint_count(); ++k) siblings += s.joint(k).parent == j.parent ? 1 : 0;
+      EXPECT_EQ(siblings, 1u) << "end site " << j.name << " must be the only child";
+    } else {
+      EXPECT_EQ(j.convention, RotationConvention::first_applied_first);
+      for (DofKind k : j.dof_kinds()) EXPECT_TRUE(is_rotation(k)) << j.name << " translates";
+      if (p.length > 0) {
+        EXPECT_NEAR(norm(p.direction), 1.0, 1e-15);
+      }
+    }
+  }
+  // Every leaf bone ends in an end site, as the ASF reader creates them.
+  for (std::size_t i = 0; i < s.joint_count(); ++i) {
+    if (s.joint(i).end_site || i == 0) continue;
+    bool has_child = false;
+    for (std::size_t k = 1; k < s.joint_count(); ++k)
+      has_child = has_child || s.joint(k).parent == static_cast<std::int32_t>(i);
+    EXPECT_TRUE(has_child) << s.joint(i).name << " is a leaf without an end site";
+  }
+}
+
+void expect_bvh_shaped(const Skeleton& asf, const Skeleton& bvh) {
+  ASSERT_EQ(bvh.joint_count(), asf.joint_count());
+  EXPECT_EQ(bvh.format(), SourceFormat::bvh);
+  EXPECT_EQ(bvh.name(), asf.name());
+  EXPECT_EQ(bvh.length_unit(), asf.length_unit());
+  for (std::size_t i = 0; i < asf.joint_count(); ++i) {
+    const Joint& a = asf.joint(i);
+    const Joint& b = bvh.joint(i);
+    EXPECT_EQ(b.name, a.name);
+    EXPECT_EQ(b.parent, a.parent);
+    EXPECT_EQ(b.offset, a.offset);
+    EXPECT_EQ(b.end_site, a.end_site);
+    EXPECT_EQ(b.axis_degrees, Vec3{});
+    if (b.end_site) {
+      EXPECT_EQ(b.dof_count, 0);
+      continue;
+    }
+    EXPECT_EQ(b.convention, RotationConvention::matrix_order);
+    const std::vector<DofKind> kinds(b.dof_kinds().begin(), b.dof_kinds().end());
+    if (i == 0) {
+      EXPECT_EQ(kinds, (std::vector<DofKind>{DofKind::tx, DofKind::ty, DofKind::tz, DofKind::rz, DofKind::ry,
+                                             DofKind::rx}));
+    } else {
+      EXPECT_EQ(kinds, (std::vector<DofKind>{DofKind::rz, DofKind::ry, DofKind::rx}));
+    }
+  }
+}
+
+// ---- synthetic ----------------------------------------------------------------------------
+
+TEST(AsfToBvh, KeepsForwardKinematicsOnRandomSkeletons) {
+  for (std::uint32_t seed = 1; seed <= 40; ++seed) {
+    const Skeleton asf = build_skeleton(kin_test::random_asf(seed, 18));
+    const Motion m = kin_test::random_motion(asf, 25, seed * 7);
+    const Clip bvh = asf_to_bvh(asf, m);
+    expect_bvh_shaped(asf, bvh.skeleton);
+    EXPECT_EQ(bvh.motion.frame_time(), m.frame_time());
+    EXPECT_LT(max_position_error(asf, m, bvh.skeleton, bvh.motion, identity_map(asf)), 1e-9) << seed;
+    // Rotations too, not only positions.
+    for (std::size_t f = 0; f < m.frames(); ++f) {
+      const auto a = forward_kinematics(asf, m.frame(f));
+      const auto b = forward_kinematics(bvh.skeleton, bvh.motion.frame(f));
+      for (std::size_t j = 0; j < a.size(); ++j) EXPECT_LT(max_abs_diff(a[j].rotation, b[j].rotation), 1e-12);
+    }
+  }
+}
+
+TEST(AsfToBvh, KnownPoseWithAxis) {
+  // Axis "0 0 90 XYZ" and rx = 90: C * Rx(90) * C^T = Ry(90), i.e. BVH Z=0 Y=90 X=0.
+  RawSkeleton raw;
+  raw.name = "VICON";
+  raw.format = SourceFormat::asf;
+  raw.joints.push_back(joint("root", -1, {}, {DofKind::tx, DofKind::ty, DofKind::tz, DofKind::rx, DofKind::ry,
+                                             DofKind::rz}));
+  RawJoint b = joint("bone", 0, {}, {DofKind::rx});
+  b.axis_degrees = {0, 0, 90};
+  b.direction = {0, 0, 1};
+  b.length = 2;
+  raw.joints.push_back(b);
+  raw.joints.push_back(joint("still", 1, {0, 0, 2}));  // no DOFs: BVH channels are zero
+  raw.joints.push_back(end_site("still_end", 2, {1, 0, 0}));
+  const Skeleton asf = build_skeleton(raw);
+  Motion m(1, asf.dof_count(), 0.01);
+  const std::array<double, 7> values{1, 2, 3, 0, 0, 0, 90};
+  std::copy(values.begin(), values.end(), m.frame(0).begin());
+  const Clip c = asf_to_bvh(asf, m);
+  ASSERT_EQ(c.skeleton.dof_count(), 12u);
+  const std::array<double, 12> expected{1, 2, 3, 0, 0, 0, 0, 90, 0, 0, 0, 0};
+  for (std::size_t d = 0; d < expected.size(); ++d) EXPECT_NEAR(c.motion(0, d), expected[d], 1e-12) << d;
+  const auto t = forward_kinematics(c.skeleton, c.motion.frame(0));
+  // bone at (1,2,3); still at + Ry(90) (0,0,2) = (3,2,3); tip + Ry(90) (1,0,0) = (3,2,2).
+  EXPECT_LT(norm(t[3].position - Vec3{3, 2, 2}), 1e-12);
+}
+
+TEST(AsfToBvh, RejectsAMotionOfAnotherSkeleton) {
+  const Skeleton asf = build_skeleton(kin_test::random_asf(3));
+  const Motion m(2, asf.dof_count() + 1, 0.01);
+  EXPECT_THROW((void)asf_to_bvh(asf, m), skeleton_error);
+}
+
+TEST(BvhToAsf, KeepsForwardKinematicsOnRandomSkeletons) {
+  for (std::uint32_t seed = 1; seed <= 40; ++seed) {
+    const Skeleton bvh = build_skeleton(kin_test::random_bvh(seed, 18));
+    const Motion m = kin_test::random_motion(bvh, 25, seed * 11);
+    const Clip asf = bvh_to_asf(bvh, m);
+    EXPECT_EQ(asf.skeleton.format(), SourceFormat::asf);
+    EXPECT_EQ(asf.skeleton.dof_count(), bvh.dof_count());
+    expect_asf_shaped(asf.skeleton);
+    const auto map = name_map(bvh, asf.skeleton);
+    EXPECT_LT(max_position_error(bvh, m, asf.skeleton, asf.motion, map), 1e-9) << seed;
+    // And back: BVH -> ASF -> BVH lands on the same positions.
+    const Clip back = asf_to_bvh(asf.skeleton, asf.motion);
+    EXPECT_LT(max_position_error(bvh, m, back.skeleton, back.motion, name_map(bvh, back.skeleton)), 1e-9);
+  }
+}
+
+TEST(BvhToAsf, NonIdentityAxisAndAsfInputAreKept) {
+  // bvh_to_asf accepts any skeleton: an ASF skeleton converts to itself (up to the names of
+  // nothing, since its children already start at bone ends) and keeps FK.
+  for (std::uint32_t seed = 50; seed <= 60; ++seed) {
+    const Skeleton asf = build_skeleton(kin_test::random_asf(seed));
+    const Motion m = kin_test::random_motion(asf, 10, seed);
+    const Clip c = bvh_to_asf(asf, m);
+    EXPECT_EQ(c.skeleton.joint_count(), asf.joint_count()) << "no intermediate bones needed";
+    EXPECT_LT(max_position_error(asf, m, c.skeleton, c.motion, identity_map(asf)), 1e-9);
+  }
+}
+
+TEST(BvhToAsf, SiblingOffsetsBecomeIntermediateBones) {
+  RawSkeleton raw;
+  raw.name = "Hips";
+  raw.format = SourceFormat::bvh;
+  const auto mo = RotationConvention::matrix_order;
+  raw.joints.push_back(joint("Hips", -1, {0, 10, 0},
+                             {DofKind::tx, DofKind::ty, DofKind::tz, DofKind::rz, DofKind::rx, DofKind::ry}, mo));
+  raw.joints.push_back(joint("Spine", 0, {0, 0, 0}, {DofKind::rz, DofKind::ry, DofKind::rx}, mo));
+  raw.joints.push_back(joint("Head", 1, {0, 5, 0}, {DofKind::rx}, mo));
+  raw.joints.push_back(end_site("Head_end", 2, {0, 1, 0}));
+  raw.joints.push_back(joint("Arm", 1, {2, 4, 0}, {DofKind::rz, DofKind::ry, DofKind::rx}, mo));
+  raw.joints.push_back(joint("Leg", 0, {1, -1, 0}, {DofKind::rx}, mo));
+  const Skeleton bvh = build_skeleton(raw);
+  const Motion m = kin_test::random_motion(bvh, 5, 1);
+  const Clip c = bvh_to_asf(bvh, m);
+  const Skeleton& s = c.skeleton;
+  std::vector<std::string> names;
+  for (const Joint& j : s.joints()) names.push_back(j.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"Hips", "Spine", "Head", "Head_end", "Arm_offset", "Arm",
+                                             "Arm_end", "Leg_offset", "Leg", "Leg_end"}));
+  // Spine starts at the root (offset 0, no intermediate); its bone runs to Head.
+  EXPECT_EQ(s.joint(1).length, 5.0);
+  EXPECT_EQ(s.joint(1).direction, (Vec3{0, 1, 0}));
+  // Arm_offset: from Spine's bone end (0,5,0) to Arm's start (2,4,0), no DOFs.
+  EXPECT_EQ(s.joint(4).parent, 1);
+  EXPECT_EQ(s.joint(4).dof_count, 0);
+  EXPECT_NEAR(s.joint(4).length, std::sqrt(5.0), 1e-15);
+  EXPECT_EQ(s.joint(5).parent, 4);
+  // Root child with an offset gets an intermediate from the root position.
+  EXPECT_EQ(s.joint(7).parent, 0);
+  EXPECT_EQ(s.joint(7).offset, Vec3{});
+  // DOFs: translations first, rotations reversed (BVH Z X Y -> ASF ry rx rz).
+  const std::vector<DofKind> root(s.joint(0).dof_kinds().begin(), s.joint(0).dof_kinds().end());
+  EXPECT_EQ(root, (std::vector<DofKind>{DofKind::tx, DofKind::ty, DofKind::tz, DofKind::ry, DofKind::rx,
+                                        DofKind::rz}));
+  EXPECT_EQ(s.joint(0).offset, (Vec3{0, 10, 0}));
+  expect_asf_shaped(s);
+  EXPECT_LT(max_position_error(bvh, m, s, c.motion, name_map(bvh, s)), 1e-12);
+  // Values move with their DOFs.
+  EXPECT_EQ(c.motion(2, 3), m(2, 5));
+  EXPECT_EQ(c.motion(2, 5), m(2, 3));
+}
+
+TEST(BvhToAsf, RejectsPositionChannelsBelowTheRoot) {
+  RawSkeleton raw;
+  raw.name = "Hips";
+  raw.format = SourceFormat::bvh;
+  const auto mo = RotationConvention::matrix_order;
+  raw.joints.push_back(joint("Hips", -1, {}, {DofKind::tx, DofKind::ty, DofKind::tz, DofKind::rz, DofKind::ry,
+                                              DofKind::rx}, mo));
+  raw.joints.push_back(joint("Slider", 0, {1, 0, 0}, {DofKind::tx, DofKind::ty, DofKind::tz, DofKind::rz,
+                                                     DofKind::ry, DofKind::rx}, mo));
+  const Skeleton bvh = build_skeleton(raw);
+  const Motion m(1, bvh.dof_count(), 0.01);
+  try {
+    (void)bvh_to_asf(bvh, m);
+    ADD_FAILURE() << "expected skeleton_error";
+  } catch (const skeleton_error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "bvh_to_asf: skeleton 'Hips': joint 'Slider' has position channels, which ASF allows only on the root");
+  }
+  EXPECT_THROW((void)bvh_to_asf(bvh, Motion(1, 3, 0.01)), skeleton_error);
+}
+
+// ---- the corpus ---------------------------------------------------------------------------
+
+#if defined(KIN_HAVE_ASF) && defined(KIN_HAVE_BVH)
+
+Motion first_frames(const Motion& m, std::size_t n) {
+  Motion out(0, m.dofs(), m.frame_time());
+  for (std::size_t f = 0; f < m.frames() && f < n; ++f) out.push_frame(m.frame(f));
+  return out;
+}
+
+/// |pos(child) - pos(parent)| == |offset(child)| within 1e-6 relative, every frame.
+double worst_bone_length_error(const Skeleton& s, const Motion& m) {
+  const std::vector<Vec3> p = world_positions(s, m);
+  const std::size_t n = s.joint_count();
+  double worst = 0.0;
+  for (std::size_t f = 0; f < m.frames(); ++f) {
+    for (std::size_t j = 1; j < n; ++j) {
+      const Joint& jt = s.joint(j);
+      const double len = norm(jt.offset);
+      const double d = norm(p[f * n + j] - p[f * n + static_cast<std::size_t>(jt.parent)]);
+      worst = (std::max)(worst, std::abs(d - len) / (len > 0 ? len : 1.0));
+    }
+  }
+  return worst;
+}
+
+TEST(AsfToBvhCorpus, EveryFrameEveryJointAndTextRoundTrip) {
+  const auto data = kin_test::data_dir();
+  if (!data) GTEST_SKIP() << "DEEPSIG_DATA not set; skipping the corpus conversion test";
+  struct Case {
+    const char* asf;
+    const char* amc;
+    std::size_t frames;
+  };
+  const std::array<Case, 7> cases{{{"cmu/asf/02.asf", "cmu/amc/02_01.amc", 0},
+                                   {"cmu/asf/09.asf", "cmu/amc/09_06.amc", 0},
+                                   {"cmu/asf/14.asf", "cmu/amc/14_02.amc", 500},
+                                   {"cmu/asf/60.asf", "cmu/amc/60_01.amc", 0},
+                                   {"cmu/asf/01.asf", "cmu/amc/01_01.amc", 0},
+                                   {"cmu/asf/49.asf", "cmu/amc/49_06.amc", 0},
+                                   {"hdm05/asf/HDM_bd.asf", "hdm05/amc/HDM_bd_kickLFront1Reps_001_120.amc", 0}}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.amc);
+    const Skeleton asf = read_asf(*data / c.asf);
+    Motion m = read_amc(*data / c.amc, asf);
+    if (c.frames > 0) m = first_frames(m, c.frames);
+    ASSERT_GT(m.frames(), 0u);
+    const Clip bvh = asf_to_bvh(asf, m);
+    expect_bvh_shaped(asf, bvh.skeleton);
+    EXPECT_LT(max_position_error(asf, m, bvh.skeleton, bvh.motion, identity_map(asf)), 1e-4);
+    EXPECT_LT(worst_bone_length_error(asf, m), 1e-6);
+    EXPECT_LT(worst_bone_length_error(bvh.skeleton, bvh.motion), 1e-6);
+    // Through the BVH text and back.
+    const Clip parsed = parse_bvh(write_bvh(bvh.skeleton, bvh.motion), "converted.bvh");
+    ASSERT_EQ(parsed.skeleton.joint_count(), asf.joint_count());
+    EXPECT_LT(max_position_error(asf, m, parsed.skeleton, parsed.motion, name_map(asf, parsed.skeleton)), 1e-4);
+  }
+}
+
+TEST(BvhToAsfCorpus, ForwardKinematicsAndTextRoundTrip) {
+  const auto data = kin_test::data_dir();
+  if (!data) GTEST_SKIP() << "DEEPSIG_DATA not set; skipping the corpus conversion test";
+  for (const char* file : {"cmu/bvh/01_01.bvh", "cmu/bvh/131_01.bvh"}) {
+    SCOPED_TRACE(file);
+    const Clip bvh = read_bvh(*data / file);
+    ASSERT_GT(bvh.motion.frames(), 0u);
+    const Clip asf = bvh_to_asf(bvh.skeleton, bvh.motion);
+    expect_asf_shaped(asf.skeleton);
+    EXPECT_LT(max_position_error(bvh.skeleton, bvh.motion, asf.skeleton, asf.motion,
+                                 name_map(bvh.skeleton, asf.skeleton)),
+              1e-4);
+    EXPECT_LT(worst_bone_length_error(bvh.skeleton, bvh.motion), 1e-6);
+    // Through ASF and AMC text: the reader renames the root `root` and recreates end sites.
+    const Skeleton s2 = parse_asf(write_asf(asf.skeleton), "converted.asf");
+    const Motion m2 = parse_amc(write_amc(asf.skeleton, asf.motion), "converted.amc", s2,
+                                asf.motion.frame_time());
+    EXPECT_EQ(s2.joint_count(), asf.skeleton.joint_count());
+    EXPECT_LT(max_position_error(bvh.skeleton, bvh.motion, s2, m2, name_map(bvh.skeleton, s2)), 1e-4);
+  }
+}
+
+#endif
+
+}  // namespace
