@@ -2,8 +2,8 @@
 // MultiChannelEncoder<CmuLayout> = 5 channels (7, 7, 4, 4, 15 DOFs) x 50 frames, stacks
 // 200-128-64-32, Signature160. items_per_second = segments encoded per second, one thread.
 //
-// Baselines in the same binary: encode_one() in a loop (no batching: every layer is a
-// matrix-vector product), and, when Eigen is available, the same mean-field forward pass with
+// Baselines in the same binary: encode_one() in a loop with a reused workspace (no batching:
+// every layer is a matrix-vector product), and, when Eigen is available, the same mean-field forward pass with
 // Eigen products on the same weights (standardize, 4 layers of sigmoid(x W + b), threshold).
 // Weights are random (N(0, 0.05^2)): encoding cost does not depend on the values.
 #include <deepsig/learn/encoder.hpp>
@@ -65,30 +65,44 @@ std::int64_t input_bytes_per_segment() {
 void BM_EncodeBatch(benchmark::State& state) {
   const Fixture& f = fixture();
   const auto n = static_cast<std::size_t>(state.range(0));
+  const bool reuse = state.range(1) != 0;
   std::vector<deepsig::Signature160> out(n);
   Encoder::ChannelInputs v = f.views();
   for (auto& m : v) m = m.rows_range(0, n);
+  deepsig::EncoderWorkspace work;
   for (auto _ : state) {
-    f.encoder.encode(v, out);
+    if (reuse) {
+      f.encoder.encode(v, out, work);
+    } else {
+      f.encoder.encode(v, out);  // allocates its buffers per call
+    }
     benchmark::DoNotOptimize(out.data());
   }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * n));
-  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * n) * input_bytes_per_segment());
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(n));
+  state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(n) * input_bytes_per_segment());
 }
-BENCHMARK(BM_EncodeBatch)->Arg(256)->Arg(kSegments)->ArgName("segments")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodeBatch)
+    ->Args({256, 0})
+    ->Args({256, 1})
+    ->Args({kSegments, 0})
+    ->Args({kSegments, 1})
+    ->ArgNames({"segments", "reuse_workspace"})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_EncodeOneByOne(benchmark::State& state) {
   const Fixture& f = fixture();
   const std::size_t n = 2000;
+  deepsig::EncoderWorkspace work;
   for (auto _ : state) {
     for (std::size_t r = 0; r < n; ++r) {
       const auto s = f.encoder.encode_one({f.inputs[0].row(r), f.inputs[1].row(r), f.inputs[2].row(r),
-                                           f.inputs[3].row(r), f.inputs[4].row(r)});
+                                           f.inputs[3].row(r), f.inputs[4].row(r)},
+                                          work);
       benchmark::DoNotOptimize(s);
     }
   }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * n));
-  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * n) * input_bytes_per_segment());
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(n));
+  state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(n) * input_bytes_per_segment());
 }
 BENCHMARK(BM_EncodeOneByOne)->Unit(benchmark::kMillisecond);
 
@@ -147,8 +161,8 @@ void BM_EncodeBatch_Eigen(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(out.data());
   }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * kSegments));
-  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * kSegments) * input_bytes_per_segment());
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kSegments));
+  state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(kSegments) * input_bytes_per_segment());
 }
 BENCHMARK(BM_EncodeBatch_Eigen)->Unit(benchmark::kMillisecond);
 #endif

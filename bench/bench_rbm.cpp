@@ -54,8 +54,8 @@ void BM_CdEpoch_deepsig(benchmark::State& state) {
     auto stats = rbm.train(d, opt, rng);
     benchmark::DoNotOptimize(stats);
   }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * kRows));
-  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * kRows * kVisible * sizeof(float)));
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kRows));
+  state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(kRows * kVisible * sizeof(float)));
 }
 BENCHMARK(BM_CdEpoch_deepsig)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
@@ -110,8 +110,8 @@ void BM_CdEpoch_Eigen(benchmark::State& state) {
     benchmark::DoNotOptimize(w.data());
     benchmark::ClobberMemory();
   }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * kRows));
-  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * kRows * kVisible * sizeof(float)));
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kRows));
+  state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(kRows * kVisible * sizeof(float)));
 }
 BENCHMARK(BM_CdEpoch_Eigen)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 #endif

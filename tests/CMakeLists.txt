@@ -4,6 +4,11 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 file(GLOB_RECURSE DEEPSIG_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp")
+# The command-line tests drive the example program; without examples they cannot run.
+if(NOT TARGET example_deepsig)
+  list(FILTER DEEPSIG_TEST_SOURCES EXCLUDE REGEX "/cli/")
+  message(STATUS "deepsig: examples are off, so the tests of the deepsig command are not built")
+endif()
 
 # Where tests find the sample data shipped in the repo, and the larger corpus (optional).
 set(DEEPSIG_SAMPLE_DIR "${PROJECT_SOURCE_DIR}/data")

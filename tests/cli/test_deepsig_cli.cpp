@@ -16,7 +16,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
+struct CliResult {
   int status = -1;
   std::string out;
   std::string err;
@@ -35,12 +35,12 @@ std::string slurp(const fs::path& p) {
 }
 
 // Runs `deepsig ARGS` with stdout and stderr captured separately.
-Run run(const std::string& args, const fs::path& dir) {
+CliResult run_cli(const std::string& args, const fs::path& dir) {
   const fs::path out = dir / "stdout.txt";
   const fs::path err = dir / "stderr.txt";
   const std::string cmd = std::string("\"") + DEEPSIG_CLI_PATH + "\" " + args + " >\"" + out.string() +
                           "\" 2>\"" + err.string() + "\"";
-  Run r;
+  CliResult r;
   const int raw = std::system(cmd.c_str());
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
   r.out = slurp(out);
@@ -48,13 +48,21 @@ Run run(const std::string& args, const fs::path& dir) {
   return r;
 }
 
-std::string sample(const std::string& rel) { return std::string("\"") + DEEPSIG_SAMPLE_DIR + "/" + rel + "\""; }
+// A path in double quotes for the shell. (Built with append: GCC 12 reports a false
+// -Wrestrict on chains of operator+ with string literals.)
+std::string quoted(const fs::path& p) {
+  std::string s;
+  s.append(1, '"').append(p.string()).append(1, '"');
+  return s;
+}
+
+std::string sample(const std::string& rel) { return quoted(fs::path(DEEPSIG_SAMPLE_DIR) / rel); }
 
 }  // namespace
 
 TEST(Cli, InfoFindsTheAsfAndReportsTheClip) {
   const auto dir = tmp_dir("info");
-  const Run r = run("info " + sample("cmu/amc/02_01.amc"), dir);
+  const CliResult r = run_cli("info " + sample("cmu/amc/02_01.amc"), dir);
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("amc, 343 frames at 120 fps (2.86 s), 31 bones, 62 DOFs"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("02.asf"), std::string::npos) << r.out;
@@ -62,7 +70,7 @@ TEST(Cli, InfoFindsTheAsfAndReportsTheClip) {
 
 TEST(Cli, InfoJsonHasTheDocumentedKeys) {
   const auto dir = tmp_dir("json");
-  const Run r = run("info --json " + sample("cmu/amc/02_01.amc") + " " + sample("cmu/bvh/01_01.bvh") + " " +
+  const CliResult r = run_cli("info --json " + sample("cmu/amc/02_01.amc") + " " + sample("cmu/bvh/01_01.bvh") + " " +
                         sample("hdm05/amc/HDM_bd_squat1Reps_001_120.amc"),
                     dir);
   EXPECT_EQ(r.status, 0) << r.err;
@@ -83,7 +91,7 @@ TEST(Cli, BadFileReportsPositionKeepsGoingAndExitsTwo) {
     std::ofstream bad(dir / "bad.bvh", std::ios::binary);
     bad << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 5 Xposition Yposition Zposition Zrotation Yrotation\n}\n";
   }
-  const Run r = run("info \"" + (dir / "bad.bvh").string() + "\" " + sample("cmu/amc/09_06.amc"), dir);
+  const CliResult r = run_cli("info " + quoted(dir / "bad.bvh") + " " + sample("cmu/amc/09_06.amc"), dir);
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("bad.bvh:5:"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find(": error: "), std::string::npos) << r.err;
@@ -92,14 +100,14 @@ TEST(Cli, BadFileReportsPositionKeepsGoingAndExitsTwo) {
 
 TEST(Cli, ConvertAmcToBvhAndBack) {
   const auto dir = tmp_dir("convert");
-  const std::string bvh = "\"" + (dir / "02_01.bvh").string() + "\"";
-  const std::string amc = "\"" + (dir / "02_01_back.amc").string() + "\"";
-  Run r = run("convert " + sample("cmu/amc/02_01.amc") + " " + bvh, dir);
+  const std::string bvh = quoted(dir / "02_01.bvh");
+  const std::string amc = quoted(dir / "02_01_back.amc");
+  CliResult r = run_cli("convert " + sample("cmu/amc/02_01.amc") + " " + bvh, dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  r = run("convert " + bvh + " " + amc, dir);
+  r = run_cli("convert " + bvh + " " + amc, dir);
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir / "02_01_back.asf"));
-  r = run("info " + bvh + " " + amc, dir);
+  r = run_cli("info " + bvh + " " + amc, dir);
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("02_01.bvh: bvh, 343 frames at 120 fps"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("02_01_back.amc: amc, 343 frames at 120 fps"), std::string::npos) << r.out;
@@ -107,7 +115,7 @@ TEST(Cli, ConvertAmcToBvhAndBack) {
 
 TEST(Cli, UsageErrorsExitOne) {
   const auto dir = tmp_dir("usage");
-  EXPECT_EQ(run("", dir).status, 1);
-  EXPECT_EQ(run("frobnicate x", dir).status, 1);
-  EXPECT_EQ(run("info --fps -3 x.amc", dir).status, 1);
+  EXPECT_EQ(run_cli("", dir).status, 1);
+  EXPECT_EQ(run_cli("frobnicate x", dir).status, 1);
+  EXPECT_EQ(run_cli("info --fps -3 x.amc", dir).status, 1);
 }

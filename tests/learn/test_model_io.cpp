@@ -9,6 +9,7 @@
 #include "learn/golden_model_def.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <string>
@@ -82,6 +83,29 @@ TEST(ModelIo, RoundTripIsExact) {
   for (const auto& entry : std::filesystem::directory_iterator(DEEPSIG_TEST_TMP_DIR)) {
     EXPECT_EQ(entry.path().filename().string().find("roundtrip.dsm.tmp"), std::string::npos);
   }
+}
+
+TEST(ModelIo, SameSeedGivesIdenticalModelBytes) {
+  const auto data = golden::training_data();
+  auto bytes_for = [&](std::uint64_t seed, unsigned threads) {
+    Tiny e;
+    auto opt = golden::training_options();
+    opt.seed = seed;
+    opt.threads = threads;
+    (void)e.train({data[0].view(), data[1].view()}, opt);
+    return deepsig::serialize_model(e);
+  };
+  const std::string a = bytes_for(5, 1);
+  EXPECT_EQ(a, bytes_for(5, 1));
+  std::string parallel = bytes_for(5, 2);
+  // Only the recorded channel thread count (u32 at byte 169, after the shape, the two option
+  // blocks and the seed) and hence the checksum (bytes 20-23) differ.
+  ASSERT_EQ(parallel.size(), a.size());
+  EXPECT_EQ(parallel.substr(0, 20), a.substr(0, 20));
+  EXPECT_EQ(parallel.substr(24, 169 - 24), a.substr(24, 169 - 24));
+  EXPECT_EQ(parallel[169], 2);
+  EXPECT_EQ(parallel.substr(173), a.substr(173));
+  EXPECT_NE(a, bytes_for(6, 1));
 }
 
 TEST(ModelIo, PaperConfigurationRoundTrips) {
@@ -218,6 +242,23 @@ TEST(ModelIo, HostileFilesWithValidChecksumAreRejected) {
     reseal(bad);
     const std::string msg = message_of(bad);
     EXPECT_NE(msg.find("channel 0 ('arm') standardizer: column 0 has mean"), std::string::npos) << msg;
+  }
+  {
+    // Learning rate flag "default" (offset 77 in the first option block) with a stored value:
+    // a second encoding of the same model would break byte-exact round trips (found by
+    // fuzz/fuzz_model.cpp with DEEPSIG_FUZZ_RESEAL).
+    std::string bad = bytes;
+    ASSERT_EQ(bad[77], 1);
+    bad[77] = 0;
+    reseal(bad);
+    EXPECT_EQ(message_of(bad), "m.dsm: error: at byte 78: learning rate is set although its flag says default");
+  }
+  {
+    std::string bad = bytes;  // a NaN momentum
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    std::memcpy(bad.data() + 82, &nan, 4);
+    reseal(bad);
+    EXPECT_EQ(message_of(bad), "m.dsm: error: at byte 82: initial momentum is not finite");
   }
   {
     std::string bad = bytes;  // flags

@@ -11,15 +11,9 @@
 
 #include "motion/kin_fixtures.hpp"
 
-#if __has_include("deepsig/io/asf.hpp") && __has_include("deepsig/io/amc.hpp")
 #include "deepsig/io/amc.hpp"
 #include "deepsig/io/asf.hpp"
-#define KIN_HAVE_ASF 1
-#endif
-#if __has_include("deepsig/io/bvh.hpp")
 #include "deepsig/io/bvh.hpp"
-#define KIN_HAVE_BVH 1
-#endif
 
 namespace {
 
@@ -167,7 +161,6 @@ TEST(ForwardKinematicsDeathTest, ChecksShapes) {
   EXPECT_DEATH(forward_kinematics(s, frame, std::span<JointTransform>(small)), "deepsig assertion failed");
 }
 
-#if defined(KIN_HAVE_ASF)
 TEST(ForwardKinematicsCorpus, BoneLengthsHoldForEveryFrame) {
   const auto data = kin_test::data_dir();
   if (!data) GTEST_SKIP() << "DEEPSIG_DATA not set; skipping the corpus FK test";
@@ -198,6 +191,5 @@ TEST(ForwardKinematicsCorpus, BoneLengthsHoldForEveryFrame) {
     EXPECT_LT(worst, 1e-6) << c.amc;
   }
 }
-#endif
 
 }  // namespace

@@ -19,15 +19,9 @@
 #include "deepsig/motion/cmu_layout.hpp"
 #include "motion/kin_fixtures.hpp"
 
-#if __has_include("deepsig/io/asf.hpp") && __has_include("deepsig/io/amc.hpp")
 #include "deepsig/io/amc.hpp"
 #include "deepsig/io/asf.hpp"
-#define KIN_HAVE_ASF 1
-#endif
-#if __has_include("deepsig/io/bvh.hpp")
 #include "deepsig/io/bvh.hpp"
-#define KIN_HAVE_BVH 1
-#endif
 
 namespace {
 
@@ -336,7 +330,6 @@ TEST(LayoutMapDeathTest, ChecksShapes) {
 
 // ---- the corpus ---------------------------------------------------------------------------
 
-#if defined(KIN_HAVE_ASF)
 TEST(LayoutMapCorpus, EveryCorpusAsfMaps) {
   const auto data = kin_test::data_dir();
   if (!data) GTEST_SKIP() << "DEEPSIG_DATA not set; skipping the corpus layout test";
@@ -369,9 +362,7 @@ TEST(LayoutMapCorpus, EveryCorpusAsfMaps) {
     }
   }
 }
-#endif
 
-#if defined(KIN_HAVE_BVH)
 TEST(LayoutMapCorpus, BvhRigNeedsItsOwnLayout) {
   const auto data = kin_test::data_dir();
   if (!data) GTEST_SKIP() << "DEEPSIG_DATA not set; skipping the corpus layout test";
@@ -396,12 +387,11 @@ TEST(LayoutMapCorpus, BvhRigNeedsItsOwnLayout) {
     EXPECT_EQ(std::string(e.what()), "skeleton 'Hips' has no bone 'LeftUpLeg' (needed by layout 'cmu_bvh31')");
   }
 }
-#endif
 
-#if defined(DEEPSIG_CUSTOM_LAYOUT_PATH) && defined(KIN_HAVE_BVH)
+#if defined(DEEPSIG_CUSTOM_LAYOUT_PATH)
 TEST(CustomLayoutExample, PrintsThePartitionAndAFrame) {
-  const auto data = kin_test::data_dir();
-  if (!data) GTEST_SKIP() << "DEEPSIG_DATA not set; skipping the example run";
+  // Both BVH files are in the sample data shipped with the repository.
+  const std::optional<std::filesystem::path> data = std::filesystem::path(DEEPSIG_SAMPLE_DIR);
   const std::filesystem::path out = std::filesystem::path(DEEPSIG_TEST_TMP_DIR) / "custom_layout.txt";
   std::filesystem::create_directories(out.parent_path());
   const std::string cmd = std::string("\"") + DEEPSIG_CUSTOM_LAYOUT_PATH + "\" \"" +

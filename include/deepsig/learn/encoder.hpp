@@ -27,6 +27,7 @@
 #include <span>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 #include "deepsig/config.hpp"
@@ -37,6 +38,7 @@
 #include "deepsig/learn/standardize.hpp"
 #include "deepsig/math/matrix.hpp"
 #include "deepsig/math/random.hpp"
+#include "deepsig/motion/cmu_layout.hpp"
 #include "deepsig/motion/layout.hpp"
 
 DEEPSIG_BEGIN_NAMESPACE
@@ -53,6 +55,14 @@ struct EncoderTrainOptions {
 struct EncoderTrainReport {
   std::vector<EpochStats> epochs;  ///< every epoch of every layer of every channel, channel-major
   bool stopped = false;            ///< the progress callback asked to stop
+};
+
+/// Buffers for encode(), reusable across calls so that encoding small batches (or one segment at
+/// a time) does not allocate. Sized on first use.
+struct EncoderWorkspace {
+  Matrix<float> standardized;  ///< kEncodeChunk x (largest channel input)
+  Matrix<float> top;           ///< kEncodeChunk x bits per channel
+  StackWorkspace stack;
 };
 
 template <SkeletonLayout Layout, std::size_t Frames = 50, LayerSizeList Layers = PaperLayers>
@@ -91,8 +101,13 @@ class MultiChannelEncoder {
   /// (inputs[c] is n x input_size(c), out.size() == n). Works in chunks of kEncodeChunk rows with
   /// buffers allocated once per call; no random numbers (see stack.hpp on determinism).
   void encode(const ChannelInputs& inputs, std::span<SignatureType> out) const;
+  /// The same with caller-owned buffers: no allocation once `work` has been used for this
+  /// encoder type.
+  void encode(const ChannelInputs& inputs, std::span<SignatureType> out, EncoderWorkspace& work) const;
   /// The signature of one segment (one span per channel, input_size(c) values each).
   [[nodiscard]] SignatureType encode_one(const std::array<std::span<const float>, kChannels>& segment) const;
+  [[nodiscard]] SignatureType encode_one(const std::array<std::span<const float>, kChannels>& segment,
+                                         EncoderWorkspace& work) const;
 
   [[nodiscard]] const Standardizer& standardizer(std::size_t c) const noexcept { return standardizers_[c]; }
   [[nodiscard]] Standardizer& standardizer(std::size_t c) noexcept { return standardizers_[c]; }
@@ -114,139 +129,11 @@ class MultiChannelEncoder {
   EncoderTrainOptions options_;
 };
 
-/// The paper's encoder for the CMU skeleton lives in motion/cmu_layout.hpp's terms:
-/// MultiChannelEncoder<CmuLayout> (50 frames, 200-128-64-32, Signature160).
-
-// ---- implementation ---------------------------------------------------------------------
-
-template <SkeletonLayout Layout, std::size_t Frames, LayerSizeList Layers>
-MultiChannelEncoder<Layout, Frames, Layers>::MultiChannelEncoder() {
-  for (std::size_t c = 0; c < kChannels; ++c) {
-    standardizers_[c] = Standardizer(input_size(c));
-    stacks_[c] = Stack(input_size(c));
-  }
-}
-
-template <SkeletonLayout Layout, std::size_t Frames, LayerSizeList Layers>
-EncoderTrainReport MultiChannelEncoder<Layout, Frames, Layers>::train(const ChannelInputs& data,
-                                                                      const EncoderTrainOptions& options,
-                                                                      const ProgressCallback& progress) {
-  const std::size_t n = data[0].rows();
-  if (n == 0) throw training_error("encoder: no training segments");
-  for (std::size_t c = 0; c < kChannels; ++c) {
-    const std::string name(Layout::channels[c].name);
-    if (data[c].cols() != input_size(c)) {
-      throw training_error("channel '" + name + "': training data has " + std::to_string(data[c].cols()) +
-                           " columns, expected " + std::to_string(input_size(c)) + " (" +
-                           std::to_string(Frames) + " frames x " + std::to_string(channel_size<Layout>(c)) +
-                           " DOFs)");
-    }
-    if (data[c].rows() != n) {
-      throw training_error("channel '" + name + "': " + std::to_string(data[c].rows()) +
-                           " segments, channel '" + std::string(Layout::channels[0].name) + "' has " +
-                           std::to_string(n));
-    }
-  }
-
-  std::array<StackTrainReport, kChannels> reports;
-  std::array<std::exception_ptr, kChannels> errors{};
-  std::mutex callback_mutex;
-  std::atomic<bool> stop{false};
-  auto serialized = [&](const EpochStats& s) {
-    std::lock_guard<std::mutex> lock(callback_mutex);
-    if (stop.load()) return false;
-    if (progress && !progress(s)) {
-      stop.store(true);
-      return false;
-    }
-    return true;
-  };
-  auto train_channel = [&](std::size_t c) {
-    try {
-      if (stop.load()) {
-        reports[c].stopped = true;
-        return;
-      }
-      Matrix<float> standardized(n, input_size(c));
-      standardizers_[c].fit(data[c]);
-      standardizers_[c].apply(data[c], standardized.view());
-      Rng rng(derive_seed(options.seed, c));
-      const std::string name = "channel '" + std::string(Layout::channels[c].name) + "'";
-      reports[c] = stacks_[c].train(standardized.view(), options.layers, rng, c, name, serialized);
-    } catch (...) {
-      errors[c] = std::current_exception();
-      stop.store(true);
-    }
-  };
-
-  const unsigned workers = (std::min)(static_cast<unsigned>(kChannels), (std::max)(options.threads, 1u));
-  if (workers <= 1) {
-    for (std::size_t c = 0; c < kChannels; ++c) train_channel(c);
-  } else {
-    std::atomic<std::size_t> next{0};
-    std::vector<std::jthread> pool;
-    pool.reserve(workers);
-    for (unsigned w = 0; w < workers; ++w) {
-      pool.emplace_back([&] {
-        for (std::size_t c = next++; c < kChannels; c = next++) train_channel(c);
-      });
-    }
-  }  // jthreads join here
-  for (const auto& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
-  options_ = options;
-  EncoderTrainReport report;
-  for (auto& r : reports) {
-    report.epochs.insert(report.epochs.end(), r.epochs.begin(), r.epochs.end());
-    report.stopped = report.stopped || r.stopped;
-  }
-  return report;
-}
-
-template <SkeletonLayout Layout, std::size_t Frames, LayerSizeList Layers>
-void MultiChannelEncoder<Layout, Frames, Layers>::encode(const ChannelInputs& inputs,
-                                                         std::span<SignatureType> out) const {
-  const std::size_t n = out.size();
-  StackWorkspace work;
-  Matrix<float> standardized;
-  Matrix<float> top(kEncodeChunk, kBitsPerChannel);
-  for (std::size_t c = 0; c < kChannels; ++c) {
-    DEEPSIG_ASSERT(inputs[c].rows() == n && inputs[c].cols() == input_size(c));
-    standardized.resize(kEncodeChunk, input_size(c));
-    for (std::size_t start = 0; start < n; start += kEncodeChunk) {
-      const std::size_t rows = (std::min)(kEncodeChunk, n - start);
-      const MatrixView<float> x = standardized.view().rows_range(0, rows);
-      const MatrixView<float> p = top.view().rows_range(0, rows);
-      standardizers_[c].apply(inputs[c].rows_range(start, rows), x);
-      stacks_[c].top_probabilities(x, p, work);
-      for (std::size_t r = 0; r < rows; ++r) {
-        typename SignatureType::ChannelCode code{};
-        const auto pr = p.row(r);
-        for (std::size_t j = 0; j < kBitsPerChannel; ++j) {
-          if constexpr (kBitsPerChannel <= 64) {
-            code |= static_cast<std::uint64_t>(pr[j] > 0.5f) << j;
-          } else {
-            code.set(j, pr[j] > 0.5f);
-          }
-        }
-        out[start + r].set_channel(c, code);
-      }
-    }
-  }
-}
-
-template <SkeletonLayout Layout, std::size_t Frames, LayerSizeList Layers>
-auto MultiChannelEncoder<Layout, Frames, Layers>::encode_one(
-    const std::array<std::span<const float>, kChannels>& segment) const -> SignatureType {
-  ChannelInputs views;
-  for (std::size_t c = 0; c < kChannels; ++c) {
-    DEEPSIG_ASSERT(segment[c].size() == input_size(c));
-    views[c] = MatrixView<const float>(segment[c].data(), 1, segment[c].size(), segment[c].size());
-  }
-  SignatureType s;
-  encode(views, std::span<SignatureType>(&s, 1));
-  return s;
-}
+/// The paper's encoder: the CMU layout's five channels, 50 frames, layers 200-128-64-32,
+/// Signature160 (sections 3.4 and 4.1).
+using PaperEncoder = MultiChannelEncoder<CmuLayout>;
+static_assert(std::is_same_v<PaperEncoder::SignatureType, Signature160>);
 
 DEEPSIG_END_NAMESPACE
+
+#include "deepsig/learn/detail/encoder_impl.hpp"

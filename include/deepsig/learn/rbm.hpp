@@ -108,17 +108,24 @@ struct RbmGradient {
 
 /// Preallocated buffers for CD on batches of up to `batch` rows. Reused across batches and
 /// epochs, so the training loop never allocates.
+///
+/// `visible` stacks the data batch v0 (rows [0, n)) on top of the reconstruction vk (rows
+/// [n, 2n)), and `hidden` stacks p0 on top of -pk, so the weight gradient
+/// v0^T p0 - vk^T pk is one product [v0; vk]^T [p0; -pk] with k = 2n: one pass over the
+/// visible x hidden gradient instead of two.
 struct RbmWorkspace {
-  Matrix<float> v0, p0, h, vk, pk;
+  Matrix<float> visible;  // 2 * batch x visible units
+  Matrix<float> hidden;   // 2 * batch x hidden units
+  Matrix<float> h;        // batch x hidden units: sampled states
   std::vector<float> squared_error;  // per visible unit, summed over the batch
-  void resize(std::size_t batch, std::size_t visible, std::size_t hidden) {
-    squared_error.assign(visible, 0.0f);
-    v0.resize(batch, visible);
-    vk.resize(batch, visible);
-    p0.resize(batch, hidden);
-    h.resize(batch, hidden);
-    pk.resize(batch, hidden);
+  void resize(std::size_t batch, std::size_t visible_units, std::size_t hidden_units) {
+    squared_error.assign(visible_units, 0.0f);
+    visible.resize(2 * batch, visible_units);
+    hidden.resize(2 * batch, hidden_units);
+    h.resize(batch, hidden_units);
   }
+  /// Where train() gathers a batch of n rows so that cd_gradient need not copy it.
+  [[nodiscard]] MatrixView<float> batch_rows(std::size_t n) noexcept { return visible.view().rows_range(0, n); }
 };
 
 template <VisibleUnits V>
@@ -166,7 +173,8 @@ class Rbm {
   /// Allocates two n-row buffers.
   [[nodiscard]] double reconstruction_error(MatrixView<const float> data, unsigned threads = 1) const;
 
-  /// One CD-k gradient estimate on `batch` (rows x visible, rows <= workspace capacity), written
+  /// One CD-k gradient estimate on `batch` (rows x visible, rows <= workspace capacity; when it
+  /// is work.batch_rows(rows) it is used in place, otherwise copied there), written
   /// to `grad` as the batch mean of positive minus negative statistics (the ascent direction).
   /// Returns the batch's summed squared reconstruction error, v0 - vk for the chain's last
   /// visible state (the usual one-step reconstruction error for CD-1).

@@ -167,18 +167,20 @@ template <VisibleUnits V>
 double Rbm<V>::cd_gradient(MatrixView<const float> batch, std::uint32_t k, Rng& rng, RbmWorkspace& work,
                            RbmGradient& grad, unsigned threads) const {
   const std::size_t n = batch.rows(), nv = visible(), nh = hidden();
-  DEEPSIG_ASSERT(batch.cols() == nv && n <= work.p0.rows() && n > 0 && k >= 1);
+  DEEPSIG_ASSERT(batch.cols() == nv && 2 * n <= work.visible.rows() && n > 0 && k >= 1);
   DEEPSIG_ASSERT(grad.weights.rows() == nv && grad.weights.cols() == nh);
   DEEPSIG_ASSERT(work.squared_error.size() == nv);
-  const MatrixView<float> p0 = work.p0.view().rows_range(0, n);
+  const MatrixView<float> v0 = work.visible.view().rows_range(0, n);
+  const MatrixView<float> vk = work.visible.view().rows_range(n, n);
+  const MatrixView<float> p0 = work.hidden.view().rows_range(0, n);
+  const MatrixView<float> pk = work.hidden.view().rows_range(n, n);
   const MatrixView<float> h = work.h.view().rows_range(0, n);
-  const MatrixView<float> vk = work.vk.view().rows_range(0, n);
-  const MatrixView<float> pk = work.pk.view().rows_range(0, n);
   const GemmOptions gemm{threads};
+  if (batch.data() != v0.data() || batch.stride() != v0.stride()) copy<float>(batch, v0);
 
   // Positive phase: probabilities for the statistics, sampled states to drive the chain
   // (Hinton's guide, section 3.1-3.3).
-  hidden_probabilities(batch, p0, threads);
+  hidden_probabilities(v0, p0, threads);
   copy<float>(p0, h);
   BernoulliUnits::sample(h, rng);
   for (std::uint32_t step = 1; step <= k; ++step) {
@@ -192,10 +194,7 @@ double Rbm<V>::cd_gradient(MatrixView<const float> batch, std::uint32_t k, Rng& 
     }
   }
 
-  // Gradient = (v0^T p0 - vk^T pk) / n, written without temporaries.
   const float inv_n = 1.0f / static_cast<float>(n);
-  gemm_tn<float>(batch, p0, grad.weights.view(), inv_n, 0.0f, gemm);
-  gemm_tn<float>(vk, pk, grad.weights.view(), -inv_n, 1.0f, gemm);
   // Bias gradients and the reconstruction error in one pass; per-unit accumulators keep the
   // inner loops element-wise (vectorizable) instead of one serial sum.
   float* const gv = grad.visible_bias.data();
@@ -205,7 +204,7 @@ double Rbm<V>::cd_gradient(MatrixView<const float> batch, std::uint32_t k, Rng& 
   std::fill(gh, gh + nh, 0.0f);
   std::fill(se, se + nv, 0.0f);
   for (std::size_t r = 0; r < n; ++r) {
-    const float* const a = batch.row(r).data();
+    const float* const a = v0.row(r).data();
     const float* const b = vk.row(r).data();
     for (std::size_t i = 0; i < nv; ++i) {
       const float d = a[i] - b[i];
@@ -213,9 +212,15 @@ double Rbm<V>::cd_gradient(MatrixView<const float> batch, std::uint32_t k, Rng& 
       se[i] += d * d;
     }
     const float* const c = p0.row(r).data();
-    const float* const e = pk.row(r).data();
-    for (std::size_t j = 0; j < nh; ++j) gh[j] += c[j] - e[j];
+    float* const e = pk.row(r).data();
+    for (std::size_t j = 0; j < nh; ++j) {
+      gh[j] += c[j] - e[j];
+      e[j] = -e[j];  // for the stacked product below
+    }
   }
+  // Weight gradient (v0^T p0 - vk^T pk) / n as one product [v0; vk]^T [p0; -pk].
+  gemm_tn<float>(work.visible.view().rows_range(0, 2 * n), work.hidden.view().rows_range(0, 2 * n),
+                 grad.weights.view(), inv_n, 0.0f, gemm);
   double err = 0.0;
   for (std::size_t i = 0; i < nv; ++i) {
     gv[i] *= inv_n;
@@ -279,7 +284,7 @@ std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTra
     double err = 0.0;
     for (std::size_t start = 0; start < n; start += batch) {
       const std::size_t rows = (std::min)(batch, n - start);
-      const MatrixView<float> v0 = work.v0.view().rows_range(0, rows);
+      const MatrixView<float> v0 = work.batch_rows(rows);
       for (std::size_t r = 0; r < rows; ++r) {
         const auto src = data.row(order[start + r]);
         std::copy(src.begin(), src.end(), v0.row(r).begin());

@@ -1,0 +1,156 @@
+// deepsig: implementation of learn/encoder.hpp. Included at the end of encoder.hpp; do not include
+// directly.
+#pragma once
+
+#include "deepsig/learn/encoder.hpp"
+
+DEEPSIG_BEGIN_NAMESPACE
+
+template <SkeletonLayout Layout, std::size_t Frames, LayerSizeList Layers>
+MultiChannelEncoder<Layout, Frames, Layers>::MultiChannelEncoder() {
+  for (std::size_t c = 0; c < kChannels; ++c) {
+    standardizers_[c] = Standardizer(input_size(c));
+    stacks_[c] = Stack(input_size(c));
+  }
+}
+
+template <SkeletonLayout Layout, std::size_t Frames, LayerSizeList Layers>
+EncoderTrainReport MultiChannelEncoder<Layout, Frames, Layers>::train(const ChannelInputs& data,
+                                                                      const EncoderTrainOptions& options,
+                                                                      const ProgressCallback& progress) {
+  const std::size_t n = data[0].rows();
+  if (n == 0) throw training_error("encoder: no training segments");
+  for (std::size_t c = 0; c < kChannels; ++c) {
+    const std::string name(Layout::channels[c].name);
+    if (data[c].cols() != input_size(c)) {
+      throw training_error("channel '" + name + "': training data has " + std::to_string(data[c].cols()) +
+                           " columns, expected " + std::to_string(input_size(c)) + " (" +
+                           std::to_string(Frames) + " frames x " + std::to_string(channel_size<Layout>(c)) +
+                           " DOFs)");
+    }
+    if (data[c].rows() != n) {
+      throw training_error("channel '" + name + "': " + std::to_string(data[c].rows()) +
+                           " segments, channel '" + std::string(Layout::channels[0].name) + "' has " +
+                           std::to_string(n));
+    }
+  }
+
+  std::array<StackTrainReport, kChannels> reports;
+  std::array<std::exception_ptr, kChannels> errors{};
+  std::mutex callback_mutex;
+  std::atomic<bool> stop{false};
+  auto serialized = [&](const EpochStats& s) {
+    std::lock_guard<std::mutex> lock(callback_mutex);
+    if (stop.load()) return false;
+    if (progress && !progress(s)) {
+      stop.store(true);
+      return false;
+    }
+    return true;
+  };
+  auto train_channel = [&](std::size_t c) {
+    try {
+      if (stop.load()) {
+        reports[c].stopped = true;
+        return;
+      }
+      Matrix<float> standardized(n, input_size(c));
+      standardizers_[c].fit(data[c]);
+      standardizers_[c].apply(data[c], standardized.view());
+      Rng rng(derive_seed(options.seed, c));
+      const std::string name = "channel '" + std::string(Layout::channels[c].name) + "'";
+      reports[c] = stacks_[c].train(standardized.view(), options.layers, rng, c, name, serialized);
+    } catch (...) {
+      errors[c] = std::current_exception();
+      stop.store(true);
+    }
+  };
+
+  const unsigned workers = (std::min)(static_cast<unsigned>(kChannels), (std::max)(options.threads, 1u));
+  if (workers <= 1) {
+    for (std::size_t c = 0; c < kChannels; ++c) train_channel(c);
+  } else {
+    std::atomic<std::size_t> next{0};
+    std::vector<std::jthread> pool;
+    pool.reserve(workers);
+    for (unsigned w = 0; w < workers; ++w) {
+      pool.emplace_back([&] {
+        for (std::size_t c = next++; c < kChannels; c = next++) train_channel(c);
+      });
+    }
+  }  // jthreads join here
+  for (const auto& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+  options_ = options;
+  EncoderTrainReport report;
+  for (auto& r : reports) {
+    report.epochs.insert(report.epochs.end(), r.epochs.begin(), r.epochs.end());
+    report.stopped = report.stopped || r.stopped;
+  }
+  return report;
+}
+
+template <SkeletonLayout Layout, std::size_t Frames, LayerSizeList Layers>
+void MultiChannelEncoder<Layout, Frames, Layers>::encode(const ChannelInputs& inputs,
+                                                         std::span<SignatureType> out) const {
+  EncoderWorkspace work;
+  encode(inputs, out, work);
+}
+
+template <SkeletonLayout Layout, std::size_t Frames, LayerSizeList Layers>
+void MultiChannelEncoder<Layout, Frames, Layers>::encode(const ChannelInputs& inputs, std::span<SignatureType> out,
+                                                         EncoderWorkspace& work) const {
+  const std::size_t n = out.size();
+  constexpr std::size_t max_input = Frames * kMaxChannelSize<Layout>;
+  if (work.standardized.rows() != kEncodeChunk || work.standardized.cols() != max_input) {
+    work.standardized.resize(kEncodeChunk, max_input);
+  }
+  if (work.top.rows() != kEncodeChunk || work.top.cols() != kBitsPerChannel) {
+    work.top.resize(kEncodeChunk, kBitsPerChannel);
+  }
+  for (std::size_t c = 0; c < kChannels; ++c) {
+    DEEPSIG_ASSERT(inputs[c].rows() == n && inputs[c].cols() == input_size(c));
+    for (std::size_t start = 0; start < n; start += kEncodeChunk) {
+      const std::size_t rows = (std::min)(kEncodeChunk, n - start);
+      const MatrixView<float> x = work.standardized.view().block(0, 0, rows, input_size(c));
+      const MatrixView<float> p = work.top.view().rows_range(0, rows);
+      standardizers_[c].apply(inputs[c].rows_range(start, rows), x);
+      stacks_[c].top_probabilities(x, p, work.stack);
+      for (std::size_t r = 0; r < rows; ++r) {
+        typename SignatureType::ChannelCode code{};
+        const auto pr = p.row(r);
+        for (std::size_t j = 0; j < kBitsPerChannel; ++j) {
+          if constexpr (kBitsPerChannel <= 64) {
+            code |= static_cast<std::uint64_t>(pr[j] > 0.5f) << j;
+          } else {
+            code.set(j, pr[j] > 0.5f);
+          }
+        }
+        out[start + r].set_channel(c, code);
+      }
+    }
+  }
+}
+
+template <SkeletonLayout Layout, std::size_t Frames, LayerSizeList Layers>
+auto MultiChannelEncoder<Layout, Frames, Layers>::encode_one(
+    const std::array<std::span<const float>, kChannels>& segment) const -> SignatureType {
+  EncoderWorkspace work;
+  return encode_one(segment, work);
+}
+
+template <SkeletonLayout Layout, std::size_t Frames, LayerSizeList Layers>
+auto MultiChannelEncoder<Layout, Frames, Layers>::encode_one(
+    const std::array<std::span<const float>, kChannels>& segment, EncoderWorkspace& work) const -> SignatureType {
+  ChannelInputs views;
+  for (std::size_t c = 0; c < kChannels; ++c) {
+    DEEPSIG_ASSERT(segment[c].size() == input_size(c));
+    views[c] = MatrixView<const float>(segment[c].data(), 1, segment[c].size(), segment[c].size());
+  }
+  SignatureType s;
+  encode(views, std::span<SignatureType>(&s, 1), work);
+  return s;
+}
+
+DEEPSIG_END_NAMESPACE
