@@ -195,4 +195,21 @@ inline double max_position_error(const Skeleton& sa, const Motion& ma, const Ske
   return err;
 }
 
+/// Largest relative change of a bone's length over every frame: |pos(child) - pos(parent)|
+/// against |offset(child)| (zero-length bones are compared absolutely).
+inline double worst_bone_length_error(const Skeleton& s, const Motion& m) {
+  const std::vector<Vec3> p = world_positions(s, m);
+  const std::size_t n = s.joint_count();
+  double worst = 0.0;
+  for (std::size_t f = 0; f < m.frames(); ++f) {
+    for (std::size_t j = 1; j < n; ++j) {
+      const Joint& jt = s.joint(j);
+      const double len = norm(jt.offset);
+      const double d = norm(p[f * n + j] - p[f * n + static_cast<std::size_t>(jt.parent)]);
+      worst = (std::max)(worst, std::abs(d - len) / (len > 0 ? len : 1.0));
+    }
+  }
+  return worst;
+}
+
 }  // namespace kin_test

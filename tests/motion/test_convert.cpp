@@ -267,21 +267,7 @@ TEST(BvhToAsf, RejectsPositionChannelsBelowTheRoot) {
 
 
 
-/// |pos(child) - pos(parent)| == |offset(child)| within 1e-6 relative, every frame.
-double worst_bone_length_error(const Skeleton& s, const Motion& m) {
-  const std::vector<Vec3> p = world_positions(s, m);
-  const std::size_t n = s.joint_count();
-  double worst = 0.0;
-  for (std::size_t f = 0; f < m.frames(); ++f) {
-    for (std::size_t j = 1; j < n; ++j) {
-      const Joint& jt = s.joint(j);
-      const double len = norm(jt.offset);
-      const double d = norm(p[f * n + j] - p[f * n + static_cast<std::size_t>(jt.parent)]);
-      worst = (std::max)(worst, std::abs(d - len) / (len > 0 ? len : 1.0));
-    }
-  }
-  return worst;
-}
+using kin_test::worst_bone_length_error;
 
 /// Every AMC file of the corpus (CMU and HDM05), each with the ASF that find_asf_for_amc
 /// picks; subject 13 has no skeleton in the corpus and uses 14.asf, as its README says.

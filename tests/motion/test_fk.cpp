@@ -177,18 +177,7 @@ TEST(ForwardKinematicsCorpus, BoneLengthsHoldForEveryFrame) {
     const Skeleton s = read_asf(*data / c.asf);
     const Motion m = read_amc(*data / c.amc, s);
     ASSERT_GT(m.frames(), 0u) << c.amc;
-    const std::vector<Vec3> p = world_positions(s, m);
-    const std::size_t n = s.joint_count();
-    double worst = 0.0;
-    for (std::size_t f = 0; f < m.frames(); ++f) {
-      for (std::size_t j = 1; j < n; ++j) {
-        const Joint& jt = s.joint(j);
-        const double len = norm(jt.offset);
-        const double d = norm(p[f * n + j] - p[f * n + static_cast<std::size_t>(jt.parent)]);
-        worst = (std::max)(worst, std::abs(d - len) / (len > 0 ? len : 1.0));
-      }
-    }
-    EXPECT_LT(worst, 1e-6) << c.amc;
+    EXPECT_LT(kin_test::worst_bone_length_error(s, m), 1e-6) << c.amc;
   }
 }
 

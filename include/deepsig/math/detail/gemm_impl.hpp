@@ -94,15 +94,32 @@ inline constexpr std::size_t kVectorBytes = 16;  // SSE2, NEON, or a scalar targ
 template <class S>
 inline constexpr bool kUseVectorKernel = DEEPSIG_GEMM_HAVE_VECTOR_KERNEL_ != 0;
 
+/// x86 without AVX has no broadcast load: splatting one element of A into a vector is a
+/// scalar load plus a shuffle, and the shuffle competes with the multiplies and adds for
+/// the same FP pipes. There the vector kernel's A panels are stored pre-broadcast (every
+/// element `lanes` times, i.e. one whole vector), so the kernel reads each with a plain
+/// vector load. With AVX the broadcast is a load-port operation (free) and A is packed once.
+#if (defined(__SSE2__) || defined(_M_X64)) && !defined(__AVX__)
+inline constexpr bool kPreBroadcastA = true;
+#else
+inline constexpr bool kPreBroadcastA = false;
+#endif
+
 /// Blocking of one kernel flavour for scalar type S. All sizes in elements.
 template <class S, bool Vector>
 struct Tiles {
   static constexpr std::size_t lanes = Vector ? kVectorBytes / sizeof(S) : 1;
+  // Copies of each A element in a packed A panel (lanes when pre-broadcast, see above).
+  static constexpr std::size_t a_lanes = Vector && kPreBroadcastA ? lanes : 1;
   // Register tile: mr rows x nr columns of accumulators. Two vectors per row; as many rows
-  // as the register file holds (32 registers with AVX-512, 16 otherwise), measured on Zen 5.
-  static constexpr std::size_t mr = Vector ? (kVectorBytes == 64 ? 8 : (kVectorBytes == 32 ? 6 : 4)) : 6;
+  // as the register file holds (32 registers with AVX-512, 16 otherwise: 6 x 2
+  // accumulators + 2 B vectors + 2 temporaries), measured on Zen 5. (SSE2 used 4 x 8 up to
+  // 0.1; 6 x 8 with pre-broadcast A measured 1.3-1.6x faster.)
+  static constexpr std::size_t mr = Vector ? (kVectorBytes == 64 ? 8 : 6) : 6;
   static constexpr std::size_t nr = Vector ? 2 * lanes : 16;
   // Depth of a packed panel: the kc x nr B micro-panel stays in L1 while A streams.
+  // kc also fixes the summation order (see the determinism note at the top): changing it
+  // changes the last bits of every product with k > kc, and so trained models.
   static constexpr std::size_t kc = 256;
   // Rows of A per packed block (mc x kc in L2), columns of B per packed panel.
   static constexpr std::size_t mc = mr * (96 / mr > 0 ? 96 / mr : 1);
