@@ -23,7 +23,14 @@
 //    So "same seed, same model" holds for any `threads`. (Different compilers or -march
 //    flags may change the last bits: FMA contraction and vector width differ.)
 //  * Allocation: products whose packed panels fit in a small stack buffer do not touch
-//    the heap; larger ones allocate one scratch buffer per worker per call.
+//    the heap; larger ones use a per-thread scratch buffer that grows to the largest
+//    request and is reused by later calls on the same thread (worker threads of a call
+//    start with an empty one).
+//
+// PackedMatrix: when several products share the right operand (RBM training multiplies
+// two batches by the same W per step), pack op(B) once and pass the PackedMatrix instead
+// of the view. The result is bit-identical to the unpacked call; only B's packing (about
+// one copy of B per product) is saved.
 //
 // The gemm_reference_* functions are the plain triple loop (one dot product per element,
 // summed in increasing k): slow, obviously correct, for tests and benchmarks.
@@ -31,6 +38,7 @@
 
 #include <cstddef>
 #include <type_traits>
+#include <vector>
 
 #include "deepsig/config.hpp"
 #include "deepsig/math/matrix.hpp"
@@ -58,6 +66,48 @@ void gemm_tn(MatrixView<const std::type_identity_t<S>> a, MatrixView<const std::
 template <class S>
 void gemm_nt(MatrixView<const std::type_identity_t<S>> a, MatrixView<const std::type_identity_t<S>> b, MatrixView<S> c,
              std::type_identity_t<S> alpha = S(1), std::type_identity_t<S> beta = S(1), GemmOptions opt = {});
+
+/// The right operand op(B) (k x n) of products, packed once into the GEMM kernel's panel
+/// layout (about k * n elements, n rounded up to the register tile). Owns a copy: later
+/// changes to the source matrix are not seen until the next pack. The layout depends on the
+/// compile flags, so a PackedMatrix is for products in the same program, not for storage.
+template <class S>
+class PackedMatrix {
+ public:
+  PackedMatrix() = default;
+
+  /// Packs op(B) = b (k = b.rows(), n = b.cols()). Reuses the buffer when large enough,
+  /// so repacking a same-sized matrix does not allocate.
+  void pack(MatrixView<const std::type_identity_t<S>> b);
+  /// Packs op(B) = b^T (k = b.cols(), n = b.rows()), for products A * b^T.
+  void pack_transposed(MatrixView<const std::type_identity_t<S>> b);
+
+  /// k: rows of op(B).
+  [[nodiscard]] std::size_t rows() const noexcept { return rows_; }
+  /// n: columns of op(B).
+  [[nodiscard]] std::size_t cols() const noexcept { return cols_; }
+  /// The packed panels (internal layout; for the gemm functions below).
+  [[nodiscard]] const S* panels() const noexcept { return panels_.data(); }
+
+ private:
+  void pack_impl(MatrixView<const S> b, bool transposed);
+  std::vector<S> panels_;
+  std::size_t rows_ = 0, cols_ = 0;
+};
+
+/// C = beta * C + alpha * A * op(B) with op(B) packed. A: m x k, C: m x n (asserted
+/// against b.rows() and b.cols()). Same contract and bits as the unpacked gemm_nn / gemm_nt.
+template <class S>
+void gemm_nn(MatrixView<const std::type_identity_t<S>> a, const PackedMatrix<S>& b,
+             MatrixView<std::type_identity_t<S>> c, std::type_identity_t<S> alpha = S(1),
+             std::type_identity_t<S> beta = S(1), GemmOptions opt = {});
+
+/// C = beta * C + alpha * A^T * op(B) with op(B) packed. A: k x m, C: m x n. Same bits as
+/// the unpacked gemm_tn.
+template <class S>
+void gemm_tn(MatrixView<const std::type_identity_t<S>> a, const PackedMatrix<S>& b,
+             MatrixView<std::type_identity_t<S>> c, std::type_identity_t<S> alpha = S(1),
+             std::type_identity_t<S> beta = S(1), GemmOptions opt = {});
 
 /// Plain triple loops with the same contract (threads are ignored): for each (i, j),
 /// acc = sum over p in increasing order of op(A)(i, p) * op(B)(p, j), then

@@ -65,6 +65,31 @@ inline std::string format_double(double v) {
   return buf;
 }
 
+// W packed for the products of one CD step: `w` as the right operand of v W (twice per
+// step: data and reconstruction), `wt` as W^T for h W^T. Packing once per step instead of
+// inside each product saves one pack of W per step; keeping the buffers across the batches
+// of train() saves their allocation. Results are bit-identical to the unpacked products.
+struct CdPackedWeights {
+  PackedMatrix<float> w;
+  PackedMatrix<float> wt;
+};
+
+// sigmoid(v W + b) into out, with W packed (same arithmetic as Rbm::hidden_probabilities).
+inline void hidden_probabilities_packed(MatrixView<const float> v, const PackedMatrix<float>& w,
+                                        std::span<const float> hidden_bias, MatrixView<float> out,
+                                        unsigned threads) {
+  gemm_nn<float>(v, w, out, 1.0f, 0.0f, GemmOptions{threads});
+  for (std::size_t r = 0; r < out.rows(); ++r) {
+    const auto row = out.row(r);
+    for (std::size_t j = 0; j < row.size(); ++j) row[j] = sigmoid(row[j] + hidden_bias[j]);
+  }
+}
+
+// The body of Rbm::cd_gradient (same contract), with the packing buffers passed in.
+template <VisibleUnits V>
+double cd_gradient_with(const Rbm<V>& rbm, MatrixView<const float> batch, std::uint32_t k, Rng& rng,
+                        RbmWorkspace& work, RbmGradient& grad, unsigned threads, CdPackedWeights& packed);
+
 }  // namespace detail
 
 template <VisibleUnits V>
@@ -166,7 +191,15 @@ double Rbm<V>::reconstruction_error(MatrixView<const float> data, unsigned threa
 template <VisibleUnits V>
 double Rbm<V>::cd_gradient(MatrixView<const float> batch, std::uint32_t k, Rng& rng, RbmWorkspace& work,
                            RbmGradient& grad, unsigned threads) const {
-  const std::size_t n = batch.rows(), nv = visible(), nh = hidden();
+  detail::CdPackedWeights packed;
+  return detail::cd_gradient_with(*this, batch, k, rng, work, grad, threads, packed);
+}
+
+template <VisibleUnits V>
+double detail::cd_gradient_with(const Rbm<V>& rbm, MatrixView<const float> batch, std::uint32_t k, Rng& rng,
+                                RbmWorkspace& work, RbmGradient& grad, unsigned threads,
+                                CdPackedWeights& packed) {
+  const std::size_t n = batch.rows(), nv = rbm.visible(), nh = rbm.hidden();
   DEEPSIG_ASSERT(batch.cols() == nv && 2 * n <= work.visible.rows() && n > 0 && k >= 1);
   DEEPSIG_ASSERT(grad.weights.rows() == nv && grad.weights.cols() == nh);
   DEEPSIG_ASSERT(work.squared_error.size() == nv);
@@ -176,18 +209,22 @@ double Rbm<V>::cd_gradient(MatrixView<const float> batch, std::uint32_t k, Rng& 
   const MatrixView<float> pk = work.hidden.view().rows_range(n, n);
   const MatrixView<float> h = work.h.view().rows_range(0, n);
   const GemmOptions gemm{threads};
+  const std::span<const float> visible_bias = rbm.visible_bias();
+  const std::span<const float> hidden_bias = rbm.hidden_bias();
   if (batch.data() != v0.data() || batch.stride() != v0.stride()) copy<float>(batch, v0);
+  packed.w.pack(rbm.weights());
+  packed.wt.pack_transposed(rbm.weights());
 
   // Positive phase: probabilities for the statistics, sampled states to drive the chain
   // (Hinton's guide, section 3.1-3.3).
-  hidden_probabilities(v0, p0, threads);
+  hidden_probabilities_packed(v0, packed.w, hidden_bias, p0, threads);
   copy<float>(p0, h);
   BernoulliUnits::sample(h, rng);
   for (std::uint32_t step = 1; step <= k; ++step) {
-    gemm_nt<float>(h, weights_.view(), vk, 1.0f, 0.0f, gemm);
-    add_row_vector(vk, std::span<const float>(visible_bias_));
+    gemm_nn<float>(h, packed.wt, vk, 1.0f, 0.0f, gemm);  // h W^T
+    add_row_vector(vk, visible_bias);
     V::reconstruct(vk, rng);
-    hidden_probabilities(vk, pk, threads);
+    hidden_probabilities_packed(vk, packed.w, hidden_bias, pk, threads);
     if (step < k) {
       copy<float>(pk, h);
       BernoulliUnits::sample(h, rng);
@@ -272,6 +309,7 @@ std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTra
   RbmGradient grad, inc;
   grad.resize(nv, nh);
   inc.resize(nv, nh);
+  detail::CdPackedWeights packed;  // reused by every batch
   std::vector<std::uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0u);
 
@@ -289,7 +327,8 @@ std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTra
         const auto src = data.row(order[start + r]);
         std::copy(src.begin(), src.end(), v0.row(r).begin());
       }
-      const double batch_err = cd_gradient(v0, options.cd_k, rng, work, grad, options.threads);
+      const double batch_err =
+          detail::cd_gradient_with(*this, v0, options.cd_k, rng, work, grad, options.threads, packed);
       if (!std::isfinite(batch_err)) {
         throw training_error(where + " diverged in epoch " + std::to_string(epoch + 1) +
                              ": reconstruction error is not finite (learning rate " +

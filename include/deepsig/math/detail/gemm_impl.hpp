@@ -135,58 +135,136 @@ inline constexpr std::size_t round_up(std::size_t x, std::size_t m) noexcept {
 // ---- packing -------------------------------------------------------------------------
 
 // Packs rows [0, mb) x depth [0, kb) of op(A) (a already offset to the block) into
-// micro-panels of MR rows: panel q holds dst[q*MR*kb + p*MR + i] = op(A)(q*MR + i, p),
-// rows past mb zero-filled.
-template <class S, std::size_t MR>
+// micro-panels of MR rows, each element stored AL times (AL > 1: pre-broadcast, see
+// kPreBroadcastA): panel q holds dst[(q*MR*kb + p*MR + i)*AL + l] = op(A)(q*MR + i, p),
+// rows past mb zero-filled. Writes go in increasing address order in both forms (the reads
+// are MR short unit-stride streams for Op::n, one contiguous run per p for Op::t).
+template <class S, std::size_t MR, std::size_t AL>
 void pack_a(const S* a, std::size_t lda, Op op, std::size_t mb, std::size_t kb, S* DEEPSIG_RESTRICT dst) noexcept {
   for (std::size_t i0 = 0; i0 < mb; i0 += MR) {
     const std::size_t rows = (std::min)(MR, mb - i0);
     if (op == Op::n) {
-      // Read along rows (unit stride), write with stride MR.
-      for (std::size_t i = 0; i < rows; ++i) {
-        const S* src = a + (i0 + i) * lda;
-        for (std::size_t p = 0; p < kb; ++p) dst[p * MR + i] = src[p];
-      }
-    } else {
-      for (std::size_t p = 0; p < kb; ++p) {
-        const S* src = a + p * lda + i0;
-        for (std::size_t i = 0; i < rows; ++i) dst[p * MR + i] = src[i];
-      }
-    }
-    if (rows < MR)
-      for (std::size_t p = 0; p < kb; ++p)
-        for (std::size_t i = rows; i < MR; ++i) dst[p * MR + i] = S(0);
-    dst += MR * kb;
-  }
-}
-
-// Packs depth [0, kb) x columns [0, nb) of op(B) into micro-panels of NR columns:
-// dst[q*NR*kb + p*NR + j] = op(B)(p, q*NR + j), columns past nb zero-filled.
-template <class S, std::size_t NR>
-void pack_b(const S* b, std::size_t ldb, Op op, std::size_t kb, std::size_t nb, S* DEEPSIG_RESTRICT dst) noexcept {
-  for (std::size_t j0 = 0; j0 < nb; j0 += NR) {
-    const std::size_t cols = (std::min)(NR, nb - j0);
-    if (op == Op::n) {
-      for (std::size_t p = 0; p < kb; ++p) {
-        const S* src = b + p * ldb + j0;
-        S* out = dst + p * NR;
-        if (cols == NR) {
-          for (std::size_t j = 0; j < NR; ++j) out[j] = src[j];
-        } else {
-          for (std::size_t j = 0; j < cols; ++j) out[j] = src[j];
-          for (std::size_t j = cols; j < NR; ++j) out[j] = S(0);
+      const S* src[MR] = {};
+      for (std::size_t i = 0; i < rows; ++i) src[i] = a + (i0 + i) * lda;
+      if (rows == MR) {
+        for (std::size_t p = 0; p < kb; ++p) {
+          S* out = dst + p * MR * AL;
+          DEEPSIG_GEMM_UNROLL_ for (std::size_t i = 0; i < MR; ++i) {
+            const S x = src[i][p];
+            DEEPSIG_GEMM_UNROLL_ for (std::size_t l = 0; l < AL; ++l) out[i * AL + l] = x;
+          }
+        }
+      } else {
+        for (std::size_t p = 0; p < kb; ++p) {
+          S* out = dst + p * MR * AL;
+          for (std::size_t i = 0; i < MR; ++i) {
+            const S x = i < rows ? src[i][p] : S(0);
+            for (std::size_t l = 0; l < AL; ++l) out[i * AL + l] = x;
+          }
         }
       }
     } else {
-      for (std::size_t j = 0; j < cols; ++j) {
-        const S* src = b + (j0 + j) * ldb;
-        for (std::size_t p = 0; p < kb; ++p) dst[p * NR + j] = src[p];
+      for (std::size_t p = 0; p < kb; ++p) {
+        const S* in = a + p * lda + i0;
+        S* out = dst + p * MR * AL;
+        if (rows == MR) {
+          DEEPSIG_GEMM_UNROLL_ for (std::size_t i = 0; i < MR; ++i) {
+            const S x = in[i];
+            DEEPSIG_GEMM_UNROLL_ for (std::size_t l = 0; l < AL; ++l) out[i * AL + l] = x;
+          }
+        } else {
+          for (std::size_t i = 0; i < MR; ++i) {
+            const S x = i < rows ? in[i] : S(0);
+            for (std::size_t l = 0; l < AL; ++l) out[i * AL + l] = x;
+          }
+        }
       }
-      if (cols < NR)
-        for (std::size_t p = 0; p < kb; ++p)
-          for (std::size_t j = cols; j < NR; ++j) dst[p * NR + j] = S(0);
     }
-    dst += NR * kb;
+    dst += MR * AL * kb;
+  }
+}
+
+#if defined(__GNUC__) && defined(__has_builtin)
+#if __has_builtin(__builtin_shufflevector)
+#define DEEPSIG_GEMM_HAVE_SHUFFLE_ 1
+#endif
+#endif
+#if !defined(DEEPSIG_GEMM_HAVE_SHUFFLE_)
+#define DEEPSIG_GEMM_HAVE_SHUFFLE_ 0
+#endif
+
+#if DEEPSIG_GEMM_HAVE_SHUFFLE_
+// Transposes the 4 x 4 float block at src (row stride lds) into dst (row stride ldd):
+// dst[q * ldd + r] = src[r * lds + q]. Two rounds of 16-byte shuffles (unpcklps /
+// unpckhps / movlhps / movhlps on x86), for any vector ISA the flags allow.
+inline void transpose4x4(const float* src, std::size_t lds, float* dst, std::size_t ldd) noexcept {
+  typedef float F4 __attribute__((vector_size(16)));  // NOLINT(modernize-use-using)
+  F4 r0, r1, r2, r3;
+  std::memcpy(&r0, src, 16);
+  std::memcpy(&r1, src + lds, 16);
+  std::memcpy(&r2, src + 2 * lds, 16);
+  std::memcpy(&r3, src + 3 * lds, 16);
+  const F4 t0 = __builtin_shufflevector(r0, r1, 0, 4, 1, 5);
+  const F4 t1 = __builtin_shufflevector(r0, r1, 2, 6, 3, 7);
+  const F4 t2 = __builtin_shufflevector(r2, r3, 0, 4, 1, 5);
+  const F4 t3 = __builtin_shufflevector(r2, r3, 2, 6, 3, 7);
+  const F4 o0 = __builtin_shufflevector(t0, t2, 0, 1, 4, 5);
+  const F4 o1 = __builtin_shufflevector(t0, t2, 2, 3, 6, 7);
+  const F4 o2 = __builtin_shufflevector(t1, t3, 0, 1, 4, 5);
+  const F4 o3 = __builtin_shufflevector(t1, t3, 2, 3, 6, 7);
+  std::memcpy(dst, &o0, 16);
+  std::memcpy(dst + ldd, &o1, 16);
+  std::memcpy(dst + 2 * ldd, &o2, 16);
+  std::memcpy(dst + 3 * ldd, &o3, 16);
+}
+#endif
+
+// Packs depth [0, kb) x columns [0, nb) of op(B) into micro-panels of NR columns:
+// dst[q*NR*kb + p*NR + j] = op(B)(p, q*NR + j), columns past nb zero-filled.
+// Op::n walks B row by row (one sequential read of each row, scattered into the panels:
+// the prefetchers see plain streams) and copies NR-wide pieces with a fixed-size memcpy
+// (inline vector moves, no library call).
+// Op::t is a transpose: 4 x 4 blocks through vector shuffles for float (scalar otherwise),
+// reading 4 source rows at a time.
+template <class S, std::size_t NR>
+void pack_b(const S* b, std::size_t ldb, Op op, std::size_t kb, std::size_t nb, S* DEEPSIG_RESTRICT dst) noexcept {
+  const std::size_t full = nb / NR;  // panels without padding
+  const std::size_t tail = nb - full * NR;
+  if (op == Op::n) {
+    for (std::size_t p = 0; p < kb; ++p) {
+      const S* src = b + p * ldb;
+      for (std::size_t q = 0; q < full; ++q) std::memcpy(dst + q * NR * kb + p * NR, src + q * NR, NR * sizeof(S));
+      if (tail != 0) {
+        S* out = dst + full * NR * kb + p * NR;
+        for (std::size_t j = 0; j < tail; ++j) out[j] = src[full * NR + j];
+        for (std::size_t j = tail; j < NR; ++j) out[j] = S(0);
+      }
+    }
+    return;
+  }
+  for (std::size_t q = 0; q <= full; ++q) {
+    const std::size_t cols = q < full ? NR : tail;
+    if (cols == 0) break;
+    S* panel = dst + q * NR * kb;
+    std::size_t j = 0;
+#if DEEPSIG_GEMM_HAVE_SHUFFLE_
+    if constexpr (std::is_same_v<S, float>) {
+      for (; j + 4 <= cols; j += 4) {
+        const S* src = b + (q * NR + j) * ldb;
+        std::size_t p = 0;
+        for (; p + 4 <= kb; p += 4) transpose4x4(src + p, ldb, panel + p * NR + j, NR);
+        for (; p < kb; ++p)
+          for (std::size_t r = 0; r < 4; ++r) panel[p * NR + j + r] = src[r * ldb + p];
+      }
+    }
+#endif
+    for (; j < cols; ++j) {
+      const S* src = b + (q * NR + j) * ldb;
+      for (std::size_t p = 0; p < kb; ++p) panel[p * NR + j] = src[p];
+    }
+    if (cols < NR)
+      for (std::size_t p = 0; p < kb; ++p)
+        for (std::size_t jj = cols; jj < NR; ++jj) panel[p * NR + jj] = S(0);
   }
 }
 
@@ -226,31 +304,42 @@ void kernel_loops(std::size_t kb, const S* DEEPSIG_RESTRICT ap, const S* DEEPSIG
 }
 
 #if defined(__GNUC__)
-// Vector kernel: the accumulators are an MR x (NR / lanes) array of compiler vectors.
+// Vector kernel: the accumulators are an R x NV array of compiler vectors, the top-left
+// R rows x NV * lanes columns of an MR x NR tile (R < MR, NV * lanes < NR only for edge
+// tiles at the bottom or right border, so that e.g. the last 8 columns of n = 200 cost a
+// quarter of a 32-wide tile rather than a whole one; each element's summation order is
+// the same in every variant). The panels keep their MR / NR strides.
 // memcpy expresses unaligned loads and stores without aliasing questions; it compiles to
-// single vector moves.
-template <class S, std::size_t MR, std::size_t NR>
+// single vector moves. `x - V{}` is the broadcast: exact for every x (x - (+0) == x, also
+// for -0 and NaN), so the compiler folds it into one broadcast; `V{} + x` is not exact
+// (-0 + +0 == +0) and cost one scalar add per broadcast.
+template <class S, std::size_t MR, std::size_t NR, std::size_t AL, std::size_t R, std::size_t NV>
 void kernel_vector(std::size_t kb, const S* DEEPSIG_RESTRICT ap, const S* DEEPSIG_RESTRICT bp, S* c, std::size_t ldc,
                    std::size_t rows, std::size_t cols, S alpha, S beta, bool first) noexcept {
   typedef S V __attribute__((vector_size(kVectorBytes)));  // NOLINT(modernize-use-using)
   constexpr std::size_t L = kVectorBytes / sizeof(S);
-  constexpr std::size_t NV = NR / L;
-  static_assert(NR % L == 0);
-  V acc[MR][NV];
-  for (std::size_t i = 0; i < MR; ++i)
+  static_assert(R >= 1 && R <= MR && NV >= 1 && NV * L <= NR && NR % L == 0);
+  static_assert(AL == 1 || AL == L);
+  V acc[R][NV];
+  for (std::size_t i = 0; i < R; ++i)
     for (std::size_t j = 0; j < NV; ++j) acc[i][j] = V{};
   for (std::size_t p = 0; p < kb; ++p) {
     V b[NV];
     for (std::size_t j = 0; j < NV; ++j) std::memcpy(&b[j], bp + p * NR + j * L, sizeof(V));
-    for (std::size_t i = 0; i < MR; ++i) {
-      const V a = V{} + ap[p * MR + i];
+    for (std::size_t i = 0; i < R; ++i) {
+      V a;
+      if constexpr (AL == 1) {
+        a = ap[p * MR + i] - V{};
+      } else {
+        std::memcpy(&a, ap + (p * MR + i) * AL, sizeof(V));
+      }
       for (std::size_t j = 0; j < NV; ++j) acc[i][j] += a * b[j];
     }
   }
-  if (rows == MR && cols == NR) {
-    const V va = V{} + alpha;
-    const V vb = V{} + beta;
-    for (std::size_t i = 0; i < MR; ++i) {
+  if (rows == R && cols == NV * L) {
+    const V va = alpha - V{};
+    const V vb = beta - V{};
+    for (std::size_t i = 0; i < R; ++i) {
       S* ci = c + i * ldc;
       for (std::size_t j = 0; j < NV; ++j) {
         V cv;
@@ -267,14 +356,45 @@ void kernel_vector(std::size_t kb, const S* DEEPSIG_RESTRICT ap, const S* DEEPSI
       }
     }
   } else {
-    // Edge tile (only at the bottom or right border of C): spill and store the valid part.
-    alignas(kVectorBytes) S tile[MR * NR];
-    for (std::size_t i = 0; i < MR; ++i)
-      for (std::size_t j = 0; j < NV; ++j) std::memcpy(tile + i * NR + j * L, &acc[i][j], sizeof(V));
-    store_tile<S, NR>(tile, rows, cols, c, ldc, alpha, beta, first);
+    // Partial tile: spill and store the valid part.
+    alignas(kVectorBytes) S tile[R * NV * L];
+    for (std::size_t i = 0; i < R; ++i)
+      for (std::size_t j = 0; j < NV; ++j) std::memcpy(tile + (i * NV + j) * L, &acc[i][j], sizeof(V));
+    store_tile<S, NV * L>(tile, rows, cols, c, ldc, alpha, beta, first);
   }
 }
 #endif
+
+// One micro-tile of C: rows x cols (<= MR x NR) from an A panel and a B panel of depth kb.
+// Picks the narrowest vector-kernel variant that covers the tile (half height / half width
+// at the borders); all variants give the same bits for the same element.
+template <class S, bool Vector>
+void micro_tile(std::size_t kb, const S* ap, const S* bp, S* c, std::size_t ldc, std::size_t rows, std::size_t cols,
+                S alpha, S beta, bool first) noexcept {
+  using T = Tiles<S, Vector>;
+  constexpr std::size_t MR = T::mr, NR = T::nr, AL = T::a_lanes;
+  if constexpr (Vector) {
+#if defined(__GNUC__)
+    constexpr std::size_t NV = NR / T::lanes;
+    constexpr std::size_t MH = MR / 2 > 0 ? MR / 2 : 1;
+    constexpr std::size_t NH = NV / 2 > 0 ? NV / 2 : 1;
+    const bool short_rows = MH < MR && rows <= MH;
+    const bool narrow = NH < NV && cols <= NH * T::lanes;
+    if (!short_rows && !narrow)
+      kernel_vector<S, MR, NR, AL, MR, NV>(kb, ap, bp, c, ldc, rows, cols, alpha, beta, first);
+    else if (!narrow)
+      kernel_vector<S, MR, NR, AL, MH, NV>(kb, ap, bp, c, ldc, rows, cols, alpha, beta, first);
+    else if (!short_rows)
+      kernel_vector<S, MR, NR, AL, MR, NH>(kb, ap, bp, c, ldc, rows, cols, alpha, beta, first);
+    else
+      kernel_vector<S, MR, NR, AL, MH, NH>(kb, ap, bp, c, ldc, rows, cols, alpha, beta, first);
+#else
+    static_assert(!Vector, "the vector kernel needs GCC-style vector extensions");
+#endif
+  } else {
+    kernel_loops<S, MR, NR>(kb, ap, bp, c, ldc, rows, cols, alpha, beta, first);
+  }
+}
 
 // ---- driver --------------------------------------------------------------------------
 
@@ -290,13 +410,27 @@ inline unsigned char* thread_scratch(std::size_t bytes) {
   return buffer.data() + ((64 - addr % 64) % 64);
 }
 
-// C (m x n) = beta * C + alpha * op(A) * op(B), on the calling thread. a, b, c point at
-// element (0, 0) of op's operand; lda, ldb, ldc are row strides in elements.
+// Where run_single finds op(B): either a strided matrix that it packs itself, or panels
+// packed beforehand by PackedMatrix (same layout as run_single's own packing, block after
+// block: depth block pc starts at packed + pc * packed_width, panel q of it at
+// q * NR * kb; `panel0` is the first panel of this call's column range).
+template <class S>
+struct BSource {
+  const S* b = nullptr;
+  std::size_t ldb = 0;
+  Op op = Op::n;
+  const S* packed = nullptr;
+  std::size_t packed_width = 0;  // columns of the whole packed matrix, rounded up to NR
+  std::size_t panel0 = 0;
+};
+
+// C (m x n) = beta * C + alpha * op(A) * op(B), on the calling thread. a and src.b point
+// at element (0, 0) of op's operand; lda, ldb, ldc are row strides in elements.
 template <class S, bool Vector>
-void run_single(const S* a, std::size_t lda, Op ta, const S* b, std::size_t ldb, Op tb, S* c, std::size_t ldc,
-                std::size_t m, std::size_t n, std::size_t k, S alpha, S beta) {
+void run_single(const S* a, std::size_t lda, Op ta, const BSource<S>& src, S* c, std::size_t ldc, std::size_t m,
+                std::size_t n, std::size_t k, S alpha, S beta) {
   using T = Tiles<S, Vector>;
-  constexpr std::size_t MR = T::mr, NR = T::nr;
+  constexpr std::size_t MR = T::mr, NR = T::nr, AL = T::a_lanes;
   if (m == 0 || n == 0) return;
   if (k == 0) {
     // Nothing to multiply: C = beta * C (beta == 0 clears without reading).
@@ -304,43 +438,43 @@ void run_single(const S* a, std::size_t lda, Op ta, const S* b, std::size_t ldb,
       for (std::size_t j = 0; j < n; ++j) c[i * ldc + j] = beta == S(0) ? S(0) : beta * c[i * ldc + j];
     return;
   }
+  const bool prepacked = src.packed != nullptr;
   const std::size_t kcap = (std::min)(k, T::kc);
-  const std::size_t a_elems = round_up<S>((std::min)(m, T::mc), MR) * kcap;
-  const std::size_t b_elems = round_up<S>((std::min)(n, T::nc), NR) * kcap;
+  const std::size_t a_elems = round_up<S>((std::min)(m, T::mc), MR) * kcap * AL;
+  const std::size_t b_elems = prepacked ? 0 : round_up<S>((std::min)(n, T::nc), NR) * kcap;
   const std::size_t bytes = (a_elems + b_elems) * sizeof(S);
+  // Not value-initialised: packing writes every element the kernels read.
   alignas(64) unsigned char stack[kStackScratchBytes];
   unsigned char* raw = bytes <= kStackScratchBytes ? stack : thread_scratch(bytes);
   S* pa = reinterpret_cast<S*>(raw);
   S* pb = pa + a_elems;
   // Element (i, p) of op(A) and (p, j) of op(B) as pointers.
   auto a_at = [&](std::size_t i, std::size_t p) { return ta == Op::n ? a + i * lda + p : a + p * lda + i; };
-  auto b_at = [&](std::size_t p, std::size_t j) { return tb == Op::n ? b + p * ldb + j : b + j * ldb + p; };
+  auto b_at = [&](std::size_t p, std::size_t j) {
+    return src.op == Op::n ? src.b + p * src.ldb + j : src.b + j * src.ldb + p;
+  };
 
   for (std::size_t jc = 0; jc < n; jc += T::nc) {
     const std::size_t nb = (std::min)(T::nc, n - jc);
     for (std::size_t pc = 0; pc < k; pc += T::kc) {
       const std::size_t kb = (std::min)(T::kc, k - pc);
       const bool first = pc == 0;
-      pack_b<S, NR>(b_at(pc, jc), ldb, tb, kb, nb, pb);
+      const S* bblock = pb;
+      if (prepacked)
+        bblock = src.packed + pc * src.packed_width + (src.panel0 + jc / NR) * NR * kb;
+      else
+        pack_b<S, NR>(b_at(pc, jc), src.ldb, src.op, kb, nb, pb);
       for (std::size_t ic = 0; ic < m; ic += T::mc) {
         const std::size_t mb = (std::min)(T::mc, m - ic);
-        pack_a<S, MR>(a_at(ic, pc), lda, ta, mb, kb, pa);
+        pack_a<S, MR, AL>(a_at(ic, pc), lda, ta, mb, kb, pa);
         for (std::size_t jr = 0; jr < nb; jr += NR) {
           const std::size_t cols = (std::min)(NR, nb - jr);
-          const S* bpanel = pb + (jr / NR) * NR * kb;
+          const S* bpanel = bblock + (jr / NR) * NR * kb;
           for (std::size_t ir = 0; ir < mb; ir += MR) {
             const std::size_t rows = (std::min)(MR, mb - ir);
             S* ctile = c + (ic + ir) * ldc + jc + jr;
-            const S* apanel = pa + (ir / MR) * MR * kb;
-            if constexpr (Vector) {
-#if defined(__GNUC__)
-              kernel_vector<S, MR, NR>(kb, apanel, bpanel, ctile, ldc, rows, cols, alpha, beta, first);
-#else
-              static_assert(!Vector, "the vector kernel needs GCC-style vector extensions");
-#endif
-            } else {
-              kernel_loops<S, MR, NR>(kb, apanel, bpanel, ctile, ldc, rows, cols, alpha, beta, first);
-            }
+            const S* apanel = pa + (ir / MR) * MR * AL * kb;
+            micro_tile<S, Vector>(kb, apanel, bpanel, ctile, ldc, rows, cols, alpha, beta, first);
           }
         }
       }
@@ -363,20 +497,24 @@ void check_shapes([[maybe_unused]] MatrixView<const S> a, [[maybe_unused]] Op ta
 /// GemmOptions::threads says: starting a thread costs more than they take.
 inline constexpr std::size_t kMinParallelMacs = std::size_t{1} << 18;
 
-/// The blocked product with an explicit kernel flavour (the tests call both).
+// Splits C's micro-tiles over opt.threads workers and runs run_single on each part.
+// op(A) is m x k; `src` describes op(B) (k x n) for column 0 of C.
 template <class S, bool Vector>
-void product_with(MatrixView<const S> a, Op ta, MatrixView<const S> b, Op tb, MatrixView<S> c, S alpha, S beta,
-                  GemmOptions opt) {
-  static_assert(std::is_floating_point_v<S>, "gemm: S must be a floating-point type");
-  check_shapes(a, ta, b, tb, c);
+void drive(MatrixView<const S> a, Op ta, const BSource<S>& src, MatrixView<S> c, std::size_t k, S alpha, S beta,
+           GemmOptions opt) {
   using T = Tiles<S, Vector>;
   const std::size_t m = c.rows(), n = c.cols();
-  const std::size_t k = ta == Op::n ? a.cols() : a.rows();
   auto run = [&](std::size_t i0, std::size_t mi, std::size_t j0, std::size_t nj) {
     const S* pa = mi == 0 ? a.data() : (ta == Op::n ? a.data() + i0 * a.stride() : a.data() + i0);
-    const S* pb = nj == 0 ? b.data() : (tb == Op::n ? b.data() + j0 : b.data() + j0 * b.stride());
-    run_single<S, Vector>(pa, a.stride(), ta, pb, b.stride(), tb, c.data() + i0 * c.stride() + j0, c.stride(), mi,
-                          nj, k, alpha, beta);
+    BSource<S> part = src;
+    if (nj != 0 && j0 != 0) {
+      if (src.packed != nullptr)
+        part.panel0 = src.panel0 + j0 / T::nr;  // j0 is a multiple of nr
+      else
+        part.b = src.op == Op::n ? src.b + j0 : src.b + j0 * src.ldb;
+    }
+    run_single<S, Vector>(pa, a.stride(), ta, part, c.data() + i0 * c.stride() + j0, c.stride(), mi, nj, k, alpha,
+                          beta);
   };
   const std::size_t tiles_m = (m + T::mr - 1) / T::mr;
   const std::size_t tiles_n = (n + T::nr - 1) / T::nr;
@@ -416,10 +554,36 @@ void product_with(MatrixView<const S> a, Op ta, MatrixView<const S> b, Op tb, Ma
   }  // jthreads join here
 }
 
+/// The blocked product with an explicit kernel flavour (the tests call both).
+template <class S, bool Vector>
+void product_with(MatrixView<const S> a, Op ta, MatrixView<const S> b, Op tb, MatrixView<S> c, S alpha, S beta,
+                  GemmOptions opt) {
+  static_assert(std::is_floating_point_v<S>, "gemm: S must be a floating-point type");
+  check_shapes(a, ta, b, tb, c);
+  const std::size_t k = ta == Op::n ? a.cols() : a.rows();
+  BSource<S> src;
+  src.b = b.data();
+  src.ldb = b.stride();
+  src.op = tb;
+  drive<S, Vector>(a, ta, src, c, k, alpha, beta, opt);
+}
+
 template <class S>
 void product(MatrixView<const S> a, Op ta, MatrixView<const S> b, Op tb, MatrixView<S> c, S alpha, S beta,
              GemmOptions opt) {
   product_with<S, kUseVectorKernel<S>>(a, ta, b, tb, c, alpha, beta, opt);
+}
+
+/// Packs all of op(B) (k x n) into `out` in run_single's layout for the default kernel.
+template <class S>
+void pack_all(const S* b, std::size_t ldb, Op op, std::size_t k, std::size_t n, S* out) noexcept {
+  using T = Tiles<S, kUseVectorKernel<S>>;
+  const std::size_t width = round_up<S>(n, T::nr);
+  for (std::size_t pc = 0; pc < k; pc += T::kc) {
+    const std::size_t kb = (std::min)(T::kc, k - pc);
+    const S* from = op == Op::n ? b + pc * ldb : b + pc;
+    pack_b<S, T::nr>(from, ldb, op, kb, n, out + pc * width);
+  }
 }
 
 template <class S>
@@ -458,6 +622,57 @@ void gemm_nt(MatrixView<const std::type_identity_t<S>> a, MatrixView<const std::
   detail::gemm::product<S>(a, detail::gemm::Op::n, b, detail::gemm::Op::t, c, alpha, beta, opt);
 }
 template <class S>
+void PackedMatrix<S>::pack(MatrixView<const std::type_identity_t<S>> b) {
+  pack_impl(b, false);
+}
+template <class S>
+void PackedMatrix<S>::pack_transposed(MatrixView<const std::type_identity_t<S>> b) {
+  pack_impl(b, true);
+}
+template <class S>
+void PackedMatrix<S>::pack_impl(MatrixView<const S> b, bool transposed) {
+  static_assert(std::is_floating_point_v<S>, "PackedMatrix: S must be a floating-point type");
+  using T = detail::gemm::Tiles<S, detail::gemm::kUseVectorKernel<S>>;
+  rows_ = transposed ? b.cols() : b.rows();
+  cols_ = transposed ? b.rows() : b.cols();
+  const std::size_t elems = detail::gemm::round_up<S>(cols_, T::nr) * rows_;
+  if (panels_.size() < elems) panels_.resize(elems);
+  if (elems != 0)
+    detail::gemm::pack_all<S>(b.data(), b.stride(), transposed ? detail::gemm::Op::t : detail::gemm::Op::n, rows_,
+                              cols_, panels_.data());
+}
+
+namespace detail::gemm {
+template <class S>
+void packed_product(MatrixView<const S> a, Op ta, const PackedMatrix<S>& b, MatrixView<S> c, S alpha, S beta,
+                    GemmOptions opt) {
+  static_assert(std::is_floating_point_v<S>, "gemm: S must be a floating-point type");
+  using T = Tiles<S, kUseVectorKernel<S>>;
+  [[maybe_unused]] const std::size_t m = ta == Op::n ? a.rows() : a.cols();
+  const std::size_t k = ta == Op::n ? a.cols() : a.rows();
+  DEEPSIG_ASSERT(k == b.rows());
+  DEEPSIG_ASSERT(c.rows() == m && c.cols() == b.cols());
+  BSource<S> src;
+  src.packed = b.panels();
+  src.packed_width = round_up<S>(b.cols(), T::nr);
+  drive<S, kUseVectorKernel<S>>(a, ta, src, c, k, alpha, beta, opt);
+}
+}  // namespace detail::gemm
+
+template <class S>
+void gemm_nn(MatrixView<const std::type_identity_t<S>> a, const PackedMatrix<S>& b,
+             MatrixView<std::type_identity_t<S>> c, std::type_identity_t<S> alpha, std::type_identity_t<S> beta,
+             GemmOptions opt) {
+  detail::gemm::packed_product<S>(a, detail::gemm::Op::n, b, c, alpha, beta, opt);
+}
+template <class S>
+void gemm_tn(MatrixView<const std::type_identity_t<S>> a, const PackedMatrix<S>& b,
+             MatrixView<std::type_identity_t<S>> c, std::type_identity_t<S> alpha, std::type_identity_t<S> beta,
+             GemmOptions opt) {
+  detail::gemm::packed_product<S>(a, detail::gemm::Op::t, b, c, alpha, beta, opt);
+}
+
+template <class S>
 void gemm_reference_nn(MatrixView<const std::type_identity_t<S>> a, MatrixView<const std::type_identity_t<S>> b,
                        MatrixView<S> c, std::type_identity_t<S> alpha, std::type_identity_t<S> beta, GemmOptions) {
   detail::gemm::reference<S>(a, detail::gemm::Op::n, b, detail::gemm::Op::n, c, alpha, beta);
@@ -476,6 +691,7 @@ void gemm_reference_nt(MatrixView<const std::type_identity_t<S>> a, MatrixView<c
 DEEPSIG_END_NAMESPACE
 
 #undef DEEPSIG_GEMM_HAVE_VECTOR_KERNEL_
+#undef DEEPSIG_GEMM_HAVE_SHUFFLE_
 #undef DEEPSIG_GEMM_UNROLL_
 #if defined(DEEPSIG_GEMM_OWNS_RESTRICT_)
 #undef DEEPSIG_RESTRICT
