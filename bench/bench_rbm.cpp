@@ -59,6 +59,36 @@ void BM_CdEpoch_deepsig(benchmark::State& state) {
 }
 BENCHMARK(BM_CdEpoch_deepsig)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
+// The same epoch inside a longer training run (one train() call of 5 epochs per iteration):
+// what a 50-epoch training pays per epoch. BM_CdEpoch_deepsig above also pays train()'s
+// one-time setup every iteration (about 3 MB of fresh buffers: workspace, gradients,
+// packed weights; page faults cost about 10 us per 4 KiB page on this VM, ~8 ms per call).
+// Counter epoch_s = mean seconds per epoch as train() measures it (EpochStats::seconds),
+// over epochs 2-5 of each call; Time is per call (5 epochs plus setup).
+void BM_CdEpochInTraining_deepsig(benchmark::State& state) {
+  const auto& d = data();
+  deepsig::Rng rng(2);
+  deepsig::GaussianRbm rbm(kVisible, kHidden);
+  rbm.initialize(rng, 0.01f);
+  deepsig::RbmTrainOptions opt;
+  opt.epochs = 5;
+  opt.batch_size = 100;
+  opt.threads = static_cast<unsigned>(state.range(0));
+  double epoch_seconds = 0.0;
+  for (auto _ : state) {
+    const auto stats = rbm.train(d, opt, rng);
+    double sum = 0.0;
+    for (std::size_t e = 1; e < stats.size(); ++e) sum += stats[e].seconds;
+    epoch_seconds += sum / static_cast<double>(stats.size() - 1);
+    benchmark::DoNotOptimize(stats);
+  }
+  state.counters["epoch_s"] = benchmark::Counter(epoch_seconds, benchmark::Counter::kAvgIterations);
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kRows * opt.epochs));
+  state.SetBytesProcessed(state.iterations() *
+                          static_cast<std::int64_t>(kRows * kVisible * sizeof(float) * opt.epochs));
+}
+BENCHMARK(BM_CdEpochInTraining_deepsig)->Arg(1)->ArgName("threads")->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
 #if defined(DEEPSIG_HAVE_EIGEN)
 using RowMat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 

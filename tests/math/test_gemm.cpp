@@ -1,6 +1,7 @@
 // Tests for deepsig/math/gemm.hpp: the blocked products (vector and plain-loop kernels)
 // against the reference triple loop on seeded random shapes, strided views, alpha/beta
-// variants, and bit-identical results across thread counts.
+// variants, every edge-tile variant, bit-identical results across thread counts, and
+// PackedMatrix products bit-identical to the unpacked ones.
 #include <deepsig/math/gemm.hpp>
 
 #include <gtest/gtest.h>
@@ -260,6 +261,92 @@ TEST(Gemm, OwningAndFixedMatricesAsOperands) {
   EXPECT_EQ(f(0, 1), 66.0);
   EXPECT_EQ(f(1, 1), 2.0 * 6 + 5.0 * 15);
   EXPECT_EQ(f(0, 0), 0.0);
+}
+
+// Every micro-tile variant (full, half height, half width, both; pre-broadcast A at SSE2)
+// at every ISA: m and n around the multiples of the register tiles (4..8 rows, 8..32
+// columns), k below and above kc.
+TEST(Gemm, EdgeTileVariants) {
+  std::mt19937 rng(21);
+  const std::size_t ms[] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 12, 13, 17};
+  const std::size_t ns[] = {1, 4, 8, 9, 15, 16, 17, 24, 31, 32, 33, 48, 63};
+  for (Form f : {Form::nn, Form::tn, Form::nt})
+    for (std::size_t m : ms)
+      for (std::size_t n : ns)
+        for (std::size_t k : {std::size_t{19}, std::size_t{257}}) {
+          check_problem<float>(f, m, n, k, 0.5f, 0.25f, rng,
+                               [](Form ff, MatrixView<const float> a, MatrixView<const float> b, MatrixView<float> c,
+                                  float a1, float b1) { run_fast<float>(ff, a, b, c, a1, b1, {}); });
+          if (n % 3 == 0)
+            check_problem<double>(f, m, n, k, 1.0, 1.0, rng,
+                                  [](Form ff, MatrixView<const double> a, MatrixView<const double> b,
+                                     MatrixView<double> c, double a1, double b1) {
+                                    run_fast<double>(ff, a, b, c, a1, b1, {});
+                                  });
+        }
+}
+
+// A product with op(B) packed must give exactly the bits of the unpacked call (RBM training
+// relies on it: same seed, same model, whether or not W is packed), for nn (pack),
+// nt (pack_transposed, then gemm_nn) and tn (pack, then gemm_tn), with strided views, ragged
+// edges, k above kc, beta != 0 and any thread count. Elements outside C's block stay intact.
+template <class S>
+void check_packed(Form f, std::size_t m, std::size_t n, std::size_t k, unsigned threads, std::mt19937& rng) {
+  Problem<S> p(f, m, n, k, rng);
+  Matrix<S> want = p.pc;
+  run_fast<S>(f, p.a, p.b, want.view().block(1, 2, m, n), S(0.75), S(-0.5), {threads});
+  deepsig::PackedMatrix<S> packed;
+  if (f == Form::nt)
+    packed.pack_transposed(p.b);
+  else
+    packed.pack(p.b);
+  EXPECT_EQ(packed.rows(), k);
+  EXPECT_EQ(packed.cols(), n);
+  if (f == Form::tn)
+    deepsig::gemm_tn(p.a, packed, p.c, S(0.75), S(-0.5), GemmOptions{threads});
+  else
+    deepsig::gemm_nn(p.a, packed, p.c, S(0.75), S(-0.5), GemmOptions{threads});
+  EXPECT_TRUE(p.pc == want) << "packed " << name(f) << " " << m << "x" << n << "x" << k << " threads " << threads
+                            << " differs from the unpacked product";
+}
+
+TEST(Gemm, PackedMatrixMatchesUnpackedBits) {
+  std::mt19937 rng(31);
+  for (Form f : {Form::nn, Form::tn, Form::nt}) {
+    for (std::size_t m : {std::size_t{1}, std::size_t{33}, std::size_t{100}})
+      for (std::size_t n : {std::size_t{1}, std::size_t{17}, std::size_t{200}})
+        for (std::size_t k : {std::size_t{0}, std::size_t{7}, std::size_t{600}}) check_packed<float>(f, m, n, k, 1, rng);
+    check_packed<float>(f, 750, 200, 300, 2, rng);  // splits rows
+    check_packed<float>(f, 33, 750, 300, 2, rng);   // splits columns: packed panel offsets
+    check_packed<float>(f, 101, 97, 601, 3, rng);
+    check_packed<double>(f, 57, 45, 300, 1, rng);
+  }
+}
+
+TEST(Gemm, PackedMatrixRepackReusesBufferCorrectly) {
+  std::mt19937 rng(41);
+  Matrix<float> big(300, 70), small(9, 5), a(4, 9), c(4, 5), want(4, 5);
+  fill_random(big.view(), rng);
+  fill_random(small.view(), rng);
+  fill_random(a.view(), rng);
+  deepsig::PackedMatrix<float> packed;
+  EXPECT_EQ(packed.rows(), 0u);
+  EXPECT_EQ(packed.cols(), 0u);
+  packed.pack(big);
+  packed.pack(small);  // smaller than the buffer: must not read stale panels
+  EXPECT_EQ(packed.rows(), 9u);
+  EXPECT_EQ(packed.cols(), 5u);
+  deepsig::gemm_nn(a, packed, c, 1.0f, 0.0f);
+  deepsig::gemm_nn(a, small, want, 1.0f, 0.0f);
+  EXPECT_EQ(c, want);
+  // And after changing the source, the old packing is what is used until the next pack.
+  small(0, 0) += 1.0f;
+  deepsig::gemm_nn(a, packed, c, 1.0f, 0.0f);
+  EXPECT_EQ(c, want);
+  packed.pack(small);
+  deepsig::gemm_nn(a, packed, c, 1.0f, 0.0f);
+  deepsig::gemm_nn(a, small, want, 1.0f, 0.0f);
+  EXPECT_EQ(c, want);
 }
 
 }  // namespace

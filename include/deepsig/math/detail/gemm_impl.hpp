@@ -134,6 +134,41 @@ inline constexpr std::size_t round_up(std::size_t x, std::size_t m) noexcept {
 
 // ---- packing -------------------------------------------------------------------------
 
+#if defined(__GNUC__) && defined(__has_builtin)
+#if __has_builtin(__builtin_shufflevector)
+#define DEEPSIG_GEMM_HAVE_SHUFFLE_ 1
+#endif
+#endif
+#if !defined(DEEPSIG_GEMM_HAVE_SHUFFLE_)
+#define DEEPSIG_GEMM_HAVE_SHUFFLE_ 0
+#endif
+
+#if DEEPSIG_GEMM_HAVE_SHUFFLE_
+// Transposes the 4 x 4 float block at src (row stride lds) into dst (row stride ldd):
+// dst[q * ldd + r] = src[r * lds + q]. Two rounds of 16-byte shuffles (unpcklps /
+// unpckhps / movlhps / movhlps on x86), for any vector ISA the flags allow.
+inline void transpose4x4(const float* src, std::size_t lds, float* dst, std::size_t ldd) noexcept {
+  typedef float F4 __attribute__((vector_size(16)));  // NOLINT(modernize-use-using)
+  F4 r0, r1, r2, r3;
+  std::memcpy(&r0, src, 16);
+  std::memcpy(&r1, src + lds, 16);
+  std::memcpy(&r2, src + 2 * lds, 16);
+  std::memcpy(&r3, src + 3 * lds, 16);
+  const F4 t0 = __builtin_shufflevector(r0, r1, 0, 4, 1, 5);
+  const F4 t1 = __builtin_shufflevector(r0, r1, 2, 6, 3, 7);
+  const F4 t2 = __builtin_shufflevector(r2, r3, 0, 4, 1, 5);
+  const F4 t3 = __builtin_shufflevector(r2, r3, 2, 6, 3, 7);
+  const F4 o0 = __builtin_shufflevector(t0, t2, 0, 1, 4, 5);
+  const F4 o1 = __builtin_shufflevector(t0, t2, 2, 3, 6, 7);
+  const F4 o2 = __builtin_shufflevector(t1, t3, 0, 1, 4, 5);
+  const F4 o3 = __builtin_shufflevector(t1, t3, 2, 3, 6, 7);
+  std::memcpy(dst, &o0, 16);
+  std::memcpy(dst + ldd, &o1, 16);
+  std::memcpy(dst + 2 * ldd, &o2, 16);
+  std::memcpy(dst + 3 * ldd, &o3, 16);
+}
+#endif
+
 // Packs rows [0, mb) x depth [0, kb) of op(A) (a already offset to the block) into
 // micro-panels of MR rows, each element stored AL times (AL > 1: pre-broadcast, see
 // kPreBroadcastA): panel q holds dst[(q*MR*kb + p*MR + i)*AL + l] = op(A)(q*MR + i, p),
@@ -147,7 +182,19 @@ void pack_a(const S* a, std::size_t lda, Op op, std::size_t mb, std::size_t kb, 
       const S* src[MR] = {};
       for (std::size_t i = 0; i < rows; ++i) src[i] = a + (i0 + i) * lda;
       if (rows == MR) {
-        for (std::size_t p = 0; p < kb; ++p) {
+        std::size_t p = 0;
+#if DEEPSIG_GEMM_HAVE_SHUFFLE_
+        if constexpr (std::is_same_v<S, float> && AL == 1 && MR >= 4) {
+          // 4 x 4 blocks through vector shuffles; rows past the last multiple of 4 below.
+          constexpr std::size_t R4 = MR / 4 * 4;
+          for (; p + 4 <= kb; p += 4) {
+            for (std::size_t i = 0; i < R4; i += 4) transpose4x4(src[i] + p, lda, dst + p * MR + i, MR);
+            for (std::size_t q = 0; q < 4; ++q)
+              for (std::size_t i = R4; i < MR; ++i) dst[(p + q) * MR + i] = src[i][p + q];
+          }
+        }
+#endif
+        for (; p < kb; ++p) {
           S* out = dst + p * MR * AL;
           DEEPSIG_GEMM_UNROLL_ for (std::size_t i = 0; i < MR; ++i) {
             const S x = src[i][p];
@@ -183,41 +230,6 @@ void pack_a(const S* a, std::size_t lda, Op op, std::size_t mb, std::size_t kb, 
     dst += MR * AL * kb;
   }
 }
-
-#if defined(__GNUC__) && defined(__has_builtin)
-#if __has_builtin(__builtin_shufflevector)
-#define DEEPSIG_GEMM_HAVE_SHUFFLE_ 1
-#endif
-#endif
-#if !defined(DEEPSIG_GEMM_HAVE_SHUFFLE_)
-#define DEEPSIG_GEMM_HAVE_SHUFFLE_ 0
-#endif
-
-#if DEEPSIG_GEMM_HAVE_SHUFFLE_
-// Transposes the 4 x 4 float block at src (row stride lds) into dst (row stride ldd):
-// dst[q * ldd + r] = src[r * lds + q]. Two rounds of 16-byte shuffles (unpcklps /
-// unpckhps / movlhps / movhlps on x86), for any vector ISA the flags allow.
-inline void transpose4x4(const float* src, std::size_t lds, float* dst, std::size_t ldd) noexcept {
-  typedef float F4 __attribute__((vector_size(16)));  // NOLINT(modernize-use-using)
-  F4 r0, r1, r2, r3;
-  std::memcpy(&r0, src, 16);
-  std::memcpy(&r1, src + lds, 16);
-  std::memcpy(&r2, src + 2 * lds, 16);
-  std::memcpy(&r3, src + 3 * lds, 16);
-  const F4 t0 = __builtin_shufflevector(r0, r1, 0, 4, 1, 5);
-  const F4 t1 = __builtin_shufflevector(r0, r1, 2, 6, 3, 7);
-  const F4 t2 = __builtin_shufflevector(r2, r3, 0, 4, 1, 5);
-  const F4 t3 = __builtin_shufflevector(r2, r3, 2, 6, 3, 7);
-  const F4 o0 = __builtin_shufflevector(t0, t2, 0, 1, 4, 5);
-  const F4 o1 = __builtin_shufflevector(t0, t2, 2, 3, 6, 7);
-  const F4 o2 = __builtin_shufflevector(t1, t3, 0, 1, 4, 5);
-  const F4 o3 = __builtin_shufflevector(t1, t3, 2, 3, 6, 7);
-  std::memcpy(dst, &o0, 16);
-  std::memcpy(dst + ldd, &o1, 16);
-  std::memcpy(dst + 2 * ldd, &o2, 16);
-  std::memcpy(dst + 3 * ldd, &o3, 16);
-}
-#endif
 
 // Packs depth [0, kb) x columns [0, nb) of op(B) into micro-panels of NR columns:
 // dst[q*NR*kb + p*NR + j] = op(B)(p, q*NR + j), columns past nb zero-filled.
