@@ -113,8 +113,9 @@ struct Tiles {
   static constexpr std::size_t a_lanes = Vector && kPreBroadcastA ? lanes : 1;
   // Register tile: mr rows x nr columns of accumulators. Two vectors per row; as many rows
   // as the register file holds (32 registers with AVX-512, 16 otherwise: 6 x 2
-  // accumulators + 2 B vectors + 2 temporaries), measured on Zen 5. (SSE2 used 4 x 8 up to
-  // 0.1; 6 x 8 with pre-broadcast A measured 1.3-1.6x faster.)
+  // accumulators + 2 B vectors + 2 temporaries), measured on Zen 5. At SSE2, in one run of
+  // bench_gemm: 6 x 8 with pre-broadcast A 1.1-1.35x faster than 4 x 8 without it (the
+  // tile used before), 6 x 8 without pre-broadcast and 4 x 8 with it in between.
   static constexpr std::size_t mr = Vector ? (kVectorBytes == 64 ? 8 : 6) : 6;
   static constexpr std::size_t nr = Vector ? 2 * lanes : 16;
   // Depth of a packed panel: the kc x nr B micro-panel stays in L1 while A streams.
