@@ -11,7 +11,9 @@
 //
 // `convert` picks the direction from the extensions: .amc -> .bvh, .bvh -> .amc (the ASF is
 // written beside the AMC, same name with .asf), and also .amc -> .amc / .bvh -> .bvh
-// (rewrites in deepsig's normalized form). Outputs are replaced atomically.
+// (rewrites in deepsig's normalized form). For .bvh -> .amc, --asf names the skeleton to
+// convert back onto (for example the ASF the BVH was made from): the AMC then uses that
+// skeleton's own bones, DOFs and axes. Outputs are replaced atomically.
 #include <deepsig/deepsig.hpp>
 
 #include <cstdio>
@@ -32,7 +34,8 @@ constexpr const char* kUsage =
     "\n"
     "Formats: ASF/AMC (CMU, HDM05; AMC is read at 120 fps unless --fps says otherwise) and BVH.\n"
     "convert chooses the direction from the extensions (.amc <-> .bvh); a BVH converted to\n"
-    "AMC gets its ASF written beside it.\n";
+    "AMC gets its ASF written beside it; with --asf FILE the motion is put back onto that\n"
+    "skeleton (e.g. the ASF the BVH was made from) in its own DOFs.\n";
 
 struct Options {
   bool json = false;
@@ -157,7 +160,24 @@ int cmd_convert(const Options& opt) {
       std::printf("wrote %s (%zu frames, %zu DOFs)\n", out.string().c_str(), bvh.motion.frames(),
                   bvh.motion.dofs());
     } else if (to == "amc") {
-      const deepsig::Clip amc = l.format == "bvh" ? deepsig::bvh_to_asf(l.clip.skeleton, l.clip.motion) : l.clip;
+      deepsig::Clip amc;
+      if (l.format == "bvh" && opt.asf) {
+        // Back onto a given ASF (typically the one the BVH was made from): its own DOFs and
+        // axes, so the AMC fits that skeleton.
+        deepsig::TransferReport report;
+        amc = deepsig::bvh_to_asf(l.clip.skeleton, l.clip.motion, deepsig::read_asf(*opt.asf), &report);
+        if (report.max_residual_degrees > 0.01) {
+          std::fprintf(stderr, "deepsig: warning: %s cannot express all of the motion: up to %.3g degrees "
+                       "of joint '%s' (frame %zu) are lost\n", opt.asf->string().c_str(),
+                       report.max_residual_degrees, report.worst_joint.c_str(), report.worst_frame + 1);
+        }
+        for (const std::string& j : report.unmatched_joints) {
+          std::fprintf(stderr, "deepsig: warning: joint '%s' moves but %s has no such bone; its motion is dropped\n",
+                       j.c_str(), opt.asf->string().c_str());
+        }
+      } else {
+        amc = l.format == "bvh" ? deepsig::bvh_to_asf(l.clip.skeleton, l.clip.motion) : l.clip;
+      }
       fs::path asf = out;
       asf.replace_extension(".asf");
       deepsig::save_asf(asf, amc.skeleton);

@@ -113,6 +113,19 @@ TEST(Cli, ConvertAmcToBvhAndBack) {
   EXPECT_NE(r.out.find("02_01_back.amc: amc, 343 frames at 120 fps"), std::string::npos) << r.out;
 }
 
+TEST(Cli, ConvertBvhBackOntoTheOriginalAsf) {
+  const auto dir = tmp_dir("back");
+  const std::string bvh = quoted(dir / "16_15.bvh");
+  const std::string amc = quoted(dir / "16_15.amc");
+  CliResult r = run_cli("convert " + sample("cmu/amc/16_15.amc") + " " + bvh, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = run_cli("convert --asf " + sample("cmu/asf/16.asf") + " " + bvh + " " + amc, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  r = run_cli("info " + amc, dir);
+  EXPECT_NE(r.out.find("16_15.amc: amc, 471 frames at 120 fps (3.92 s), 31 bones, 62 DOFs"), std::string::npos) << r.out;
+}
+
 TEST(Cli, UsageErrorsExitOne) {
   const auto dir = tmp_dir("usage");
   EXPECT_EQ(run_cli("", dir).status, 1);

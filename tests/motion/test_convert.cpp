@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <optional>
 #include <filesystem>
@@ -343,5 +344,95 @@ TEST(BvhToAsfCorpus, ForwardKinematicsAndTextRoundTrip) {
   }
 }
 
+
+/// |a - b| for angles, modulo 360.
+double angle_diff(double a, double b) {
+  const double d = std::fmod(std::abs(a - b), 360.0);
+  return (std::min)(d, 360.0 - d);
+}
+
+TEST(TransferMotion, AmcToBvhAndBackGivesTheAmcValues) {
+  const auto [root, full] = corpus_or_sample();
+  std::size_t exact = 0;
+  std::size_t clips = 0;
+  for (const auto& [amc, asf_path] : corpus_amc_files(root)) {
+    SCOPED_TRACE(amc.string());
+    const Skeleton asf = read_asf(asf_path);
+    const Motion m = read_amc(amc, asf);
+    const Clip bvh = asf_to_bvh(asf, m);
+    const Clip text = parse_bvh(write_bvh(bvh.skeleton, bvh.motion), "converted.bvh");
+    TransferReport report;
+    const Clip back = bvh_to_asf(text.skeleton, text.motion, asf, &report);
+    ASSERT_EQ(back.motion.dofs(), asf.dof_count());
+    ASSERT_EQ(back.motion.frames(), m.frames());
+    EXPECT_LT(report.max_residual_degrees, 1e-6) << report.worst_joint << " frame " << report.worst_frame;
+    EXPECT_TRUE(report.unmatched_joints.empty()) << report.unmatched_joints.front();
+    double worst_angle = 0.0;
+    double worst_translation = 0.0;
+    for (std::size_t f = 0; f < m.frames(); ++f) {
+      for (std::size_t d = 0; d < m.dofs(); ++d) {
+        if (is_rotation(asf.dof_kind(d))) {
+          worst_angle = (std::max)(worst_angle, angle_diff(back.motion(f, d), m(f, d)));
+        } else {
+          worst_translation = (std::max)(worst_translation, std::abs(back.motion(f, d) - m(f, d)));
+        }
+      }
+    }
+    // The angles are the AMC's wherever the file starts from the equivalent triple nearest
+    // zero and moves continuously, which these sample clips do; elsewhere (checked via the
+    // rotations above) an equivalent triple may come back.
+    const std::string name = amc.filename().string();
+    if (name == "02_01.amc" || name == "09_06.amc" || name == "16_15.amc" || name == "14_14.amc") {
+      EXPECT_LT(worst_angle, 1e-6);
+    }
+    if (worst_angle < 1e-6) ++exact;
+    ++clips;
+    EXPECT_LT(worst_translation, 1e-9);
+    EXPECT_LT(max_position_error(asf, m, asf, back.motion, identity_map(asf)), 1e-6);
+    // No joint's angles jump by more than 90 degrees between frames unless the original's do
+    // (near gimbal lock every Euler triple jumps somewhere).
+    auto jump = [&](const Motion& mm, const Joint& j, std::size_t f) {
+      double worst = 0.0;
+      for (std::uint8_t k = 0; k < j.dof_count; ++k)
+        if (is_rotation(j.dofs[k])) worst = (std::max)(worst, std::abs(mm(f, j.first_dof + k) - mm(f - 1, j.first_dof + k)));
+      return worst;
+    };
+    for (std::size_t f = 1; f < m.frames(); ++f) {
+      for (const Joint& j : asf.joints()) {
+        if (j.rotation_count == 0 || jump(m, j, f) > 90.0) continue;
+        ASSERT_LT(jump(back.motion, j, f), 90.0) << j.name << " frame " << f;
+      }
+    }
+  }
+  std::printf("note: %zu of %zu clips came back with identical angle values\n", exact, clips);
+}
+
+TEST(TransferMotion, ReportsWhatTheTargetCannotExpress) {
+  RawSkeleton raw;
+  raw.name = "arm";
+  raw.format = SourceFormat::asf;
+  raw.joints.push_back(kin_test::joint("root", -1, {}, {DofKind::rx, DofKind::ry, DofKind::rz}));
+  raw.joints.push_back(kin_test::joint("elbow", 0, {1, 0, 0}, {DofKind::rx, DofKind::ry, DofKind::rz}));
+  raw.joints.push_back(kin_test::end_site("elbow_end", 1, {1, 0, 0}));
+  const Skeleton full = build_skeleton(raw);
+  raw.joints[1].dofs = {DofKind::rx};  // a hinge
+  const Skeleton hinge = build_skeleton(raw);
+  Motion m(1, full.dof_count(), 1.0 / 120);
+  m(0, 3) = 40.0;   // elbow rx: expressible
+  m(0, 4) = 10.0;   // elbow ry: not
+  TransferReport report;
+  const Motion h = transfer_motion(full, m, hinge, &report);
+  EXPECT_NEAR(report.max_residual_degrees, 10.0, 0.5);
+  EXPECT_EQ(report.worst_joint, "elbow");
+  EXPECT_NEAR(h(0, 3), 40.0, 1.0);
+  raw.joints[1].name = "knee";
+  const Skeleton other = build_skeleton(raw);
+  try {
+    (void)transfer_motion(full, m, other);
+    ADD_FAILURE() << "expected skeleton_error";
+  } catch (const skeleton_error& e) {
+    EXPECT_STREQ(e.what(), "transfer_motion: joint 'knee' of skeleton 'arm' has DOFs but skeleton 'arm' has no joint of that name");
+  }
+}
 
 }  // namespace

@@ -65,10 +65,10 @@ inline std::string format_double(double v) {
   return buf;
 }
 
-// W packed for the products of one CD step: `w` as the right operand of v W (twice per
-// step: data and reconstruction), `wt` as W^T for h W^T. Packing once per step instead of
-// inside each product saves one pack of W per step; keeping the buffers across the batches
-// of train() saves their allocation. Results are bit-identical to the unpacked products.
+// W packed for the products of one CD-k step: `w` as the right operand of v W (k + 1 times:
+// data and reconstructions), `wt` as W^T for h W^T (k times). Two packs per step instead of
+// 2k + 1 inside the products; train() keeps the buffers for all its batches, so they are
+// allocated once. Results are bit-identical to the unpacked products.
 struct CdPackedWeights {
   PackedMatrix<float> w;
   PackedMatrix<float> wt;
@@ -85,10 +85,12 @@ inline void hidden_probabilities_packed(MatrixView<const float> v, const PackedM
   }
 }
 
-// The body of Rbm::cd_gradient (same contract), with the packing buffers passed in.
+// The body of Rbm::cd_gradient (same contract). With `packed`, W is packed into it once and
+// the products use it (train()); without, the products pack W themselves, so a direct
+// cd_gradient call allocates nothing beyond the GEMM's reused per-thread scratch. Same bits.
 template <VisibleUnits V>
 double cd_gradient_with(const Rbm<V>& rbm, MatrixView<const float> batch, std::uint32_t k, Rng& rng,
-                        RbmWorkspace& work, RbmGradient& grad, unsigned threads, CdPackedWeights& packed);
+                        RbmWorkspace& work, RbmGradient& grad, unsigned threads, CdPackedWeights* packed);
 
 }  // namespace detail
 
@@ -191,14 +193,13 @@ double Rbm<V>::reconstruction_error(MatrixView<const float> data, unsigned threa
 template <VisibleUnits V>
 double Rbm<V>::cd_gradient(MatrixView<const float> batch, std::uint32_t k, Rng& rng, RbmWorkspace& work,
                            RbmGradient& grad, unsigned threads) const {
-  detail::CdPackedWeights packed;
-  return detail::cd_gradient_with(*this, batch, k, rng, work, grad, threads, packed);
+  return detail::cd_gradient_with(*this, batch, k, rng, work, grad, threads, nullptr);
 }
 
 template <VisibleUnits V>
 double detail::cd_gradient_with(const Rbm<V>& rbm, MatrixView<const float> batch, std::uint32_t k, Rng& rng,
                                 RbmWorkspace& work, RbmGradient& grad, unsigned threads,
-                                CdPackedWeights& packed) {
+                                CdPackedWeights* packed) {
   const std::size_t n = batch.rows(), nv = rbm.visible(), nh = rbm.hidden();
   DEEPSIG_ASSERT(batch.cols() == nv && 2 * n <= work.visible.rows() && n > 0 && k >= 1);
   DEEPSIG_ASSERT(grad.weights.rows() == nv && grad.weights.cols() == nh);
@@ -212,19 +213,30 @@ double detail::cd_gradient_with(const Rbm<V>& rbm, MatrixView<const float> batch
   const std::span<const float> visible_bias = rbm.visible_bias();
   const std::span<const float> hidden_bias = rbm.hidden_bias();
   if (batch.data() != v0.data() || batch.stride() != v0.stride()) copy<float>(batch, v0);
-  packed.w.pack(rbm.weights());
-  packed.wt.pack_transposed(rbm.weights());
+  if (packed != nullptr) {
+    packed->w.pack(rbm.weights());
+    packed->wt.pack_transposed(rbm.weights());
+  }
+  auto hidden = [&](MatrixView<const float> v, MatrixView<float> out) {
+    if (packed != nullptr)
+      hidden_probabilities_packed(v, packed->w, hidden_bias, out, threads);
+    else
+      rbm.hidden_probabilities(v, out, threads);
+  };
 
   // Positive phase: probabilities for the statistics, sampled states to drive the chain
   // (Hinton's guide, section 3.1-3.3).
-  hidden_probabilities_packed(v0, packed.w, hidden_bias, p0, threads);
+  hidden(v0, p0);
   copy<float>(p0, h);
   BernoulliUnits::sample(h, rng);
   for (std::uint32_t step = 1; step <= k; ++step) {
-    gemm_nn<float>(h, packed.wt, vk, 1.0f, 0.0f, gemm);  // h W^T
+    if (packed != nullptr)
+      gemm_nn<float>(h, packed->wt, vk, 1.0f, 0.0f, gemm);  // h W^T
+    else
+      gemm_nt<float>(h, rbm.weights(), vk, 1.0f, 0.0f, gemm);
     add_row_vector(vk, visible_bias);
     V::reconstruct(vk, rng);
-    hidden_probabilities_packed(vk, packed.w, hidden_bias, pk, threads);
+    hidden(vk, pk);
     if (step < k) {
       copy<float>(pk, h);
       BernoulliUnits::sample(h, rng);
@@ -328,7 +340,7 @@ std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTra
         std::copy(src.begin(), src.end(), v0.row(r).begin());
       }
       const double batch_err =
-          detail::cd_gradient_with(*this, v0, options.cd_k, rng, work, grad, options.threads, packed);
+          detail::cd_gradient_with(*this, v0, options.cd_k, rng, work, grad, options.threads, &packed);
       if (!std::isfinite(batch_err)) {
         throw training_error(where + " diverged in epoch " + std::to_string(epoch + 1) +
                              ": reconstruction error is not finite (learning rate " +

@@ -10,7 +10,9 @@
 //         for each nr x mr micro-tile: micro-kernel    (accumulators in registers)
 //
 // Packing turns all three forms (nn, tn, nt) into the same unit-stride kernel input, so
-// only the packing routines know about transposes. The micro-kernel keeps an mr x nr tile
+// only the packing routines know about transposes. A PackedMatrix holds op(B) already
+// packed, depth block after depth block, in exactly the layout of the "pack op(B)" step;
+// products with it skip that step and are otherwise the same code (same bits). The micro-kernel keeps an mr x nr tile
 // of accumulators in registers and performs kc rank-1 updates; on the first depth block it
 // writes C = alpha * acc + beta * C, on later blocks C += alpha * acc.
 //

@@ -1,9 +1,12 @@
 // deepsig: implementation of motion/convert.hpp. Include motion/convert.hpp instead.
 #pragma once
 
+#include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <vector>
@@ -55,6 +58,45 @@ inline void set_bone(RawJoint& r, Vec3 v) noexcept {
 /// "child offset == parent direction * length" precondition of write_asf holds bit for bit.
 inline Vec3 bone_end(const RawJoint& r) noexcept { return r.direction * r.length; }
 
+/// `a` shifted by a multiple of 360 degrees to lie within 180 of `near`.
+inline double unwrap_degrees(double a, double near) noexcept {
+  return a + 360.0 * std::round((near - a) / 360.0);
+}
+
+/// Tait-Bryan angles of `r` in `order` (see to_euler) that continue `prev`: of the two triples
+/// that give the same matrix, (t0, t1, t2) and (t0 + 180, 180 - t1, t2 + 180), each shifted
+/// by multiples of 360 towards `prev`, the one closest to `prev` (L1). For a first frame pass
+/// zeros: the triple nearest zero is chosen. Channels then carry no +/-180 or 360 jumps when a
+/// joint turns round, as motion-capture solvers write them and as learning and curve editors
+/// need them.
+inline std::array<double, 3> continuous_euler(const Mat3& r, std::array<Axis, 3> order,
+                                              const std::array<double, 3>& p) noexcept {
+  const std::array<double, 3> a = to_euler(r, order);
+  const std::array<double, 3> x{unwrap_degrees(a[0], p[0]), unwrap_degrees(a[1], p[1]), unwrap_degrees(a[2], p[2])};
+  const std::array<double, 3> y{unwrap_degrees(a[0] + 180.0, p[0]), unwrap_degrees(180.0 - a[1], p[1]),
+                                unwrap_degrees(a[2] + 180.0, p[2])};
+  auto dist = [&](const std::array<double, 3>& v) {
+    return std::abs(v[0] - p[0]) + std::abs(v[1] - p[1]) + std::abs(v[2] - p[2]);
+  };
+  return dist(y) < dist(x) ? y : x;
+}
+
+/// Angle in degrees of the rotation that takes `a` to `b` (both proper rotations). From the
+/// Frobenius distance, |A - B| = 2 sqrt(2) sin(angle / 2), which stays accurate for tiny
+/// angles where acos of the trace would bottom out at about 1e-6 degrees.
+inline double rotation_angle_between(const Mat3& a, const Mat3& b) noexcept {
+  double sq = 0.0;
+  for (std::size_t i = 0; i < 9; ++i) sq += (a.m[i] - b.m[i]) * (a.m[i] - b.m[i]);
+  double s = std::sqrt(sq) / (2.0 * std::numbers::sqrt2);
+  s = s > 1.0 ? 1.0 : s;
+  return 2.0 * std::asin(s) * kRadToDeg;
+}
+
+/// The third principal axis, given two distinct ones.
+inline Axis missing_axis(Axis a, Axis b) noexcept {
+  return static_cast<Axis>(3 - static_cast<int>(a) - static_cast<int>(b));
+}
+
 }  // namespace detail
 
 inline Clip asf_to_bvh(const Skeleton& asf, const Motion& m) {
@@ -88,6 +130,7 @@ inline Clip asf_to_bvh(const Skeleton& asf, const Motion& m) {
   out.skeleton = build_skeleton(raw);
   out.motion = Motion(m.frames(), out.skeleton.dof_count(), m.frame_time());
   constexpr std::array<Axis, 3> kZyx{Axis::z, Axis::y, Axis::x};
+  std::vector<std::array<double, 3>> previous(asf.joint_count(), {0.0, 0.0, 0.0});
   for (std::size_t f = 0; f < m.frames(); ++f) {
     const std::span<const double> src = m.frame(f);
     const std::span<double> dst = out.motion.frame(f);
@@ -101,8 +144,10 @@ inline Clip asf_to_bvh(const Skeleton& asf, const Motion& m) {
         dst[d++] = t.y;
         dst[d++] = t.z;
       }
-      // R = C * M * C^T is the whole local rotation; BVH expresses it as Rz * Ry * Rx.
-      const std::array<double, 3> zyx = to_euler(local_rotation(j, src), kZyx);
+      // R = C * M * C^T is the whole local rotation; BVH expresses it as Rz * Ry * Rx, with
+      // angles that continue the previous frame's.
+      const std::array<double, 3> zyx = detail::continuous_euler(local_rotation(j, src), kZyx, previous[i]);
+      previous[i] = zyx;
       dst[d++] = zyx[0];
       dst[d++] = zyx[1];
       dst[d] = zyx[2];
@@ -235,6 +280,99 @@ inline Clip bvh_to_asf(const Skeleton& bvh, const Motion& m) {
     const std::span<double> dst = out.motion.frame(f);
     for (std::size_t d = 0; d < source_dof.size(); ++d) dst[d] = src[source_dof[d]];
   }
+  return out;
+}
+
+inline Motion transfer_motion(const Skeleton& from, const Motion& m, const Skeleton& to,
+                              TransferReport* report) {
+  detail::check_motion_matches(from, m, "transfer_motion");
+  // Each joint of `to` with DOFs takes its motion from the joint of `from` with its name (the
+  // roots from each other).
+  std::vector<std::size_t> source(to.joint_count(), 0);
+  for (std::size_t i = 0; i < to.joint_count(); ++i) {
+    const Joint& t = to.joint(i);
+    if (t.end_site || t.dof_count == 0) continue;
+    if (i == 0) continue;
+    const auto k = from.find_joint(t.name);
+    if (!k) {
+      throw skeleton_error("transfer_motion: joint '" + t.name + "' of skeleton '" + to.name() +
+                           "' has DOFs but skeleton '" + from.name() + "' has no joint of that name");
+    }
+    source[i] = *k;
+  }
+  TransferReport local;
+  TransferReport& rep = report != nullptr ? *report : local;
+  rep = TransferReport{};
+  // Source joints that move in some frame but have nowhere to go (DOFs that are zero in
+  // every frame, like the hip joints of an ASF-made BVH, lose nothing).
+  for (std::size_t k = 1; k < from.joint_count(); ++k) {
+    const Joint& j = from.joint(k);
+    if (j.end_site || j.dof_count == 0) continue;
+    const auto t = to.find_joint(j.name);
+    if (t && to.joint(*t).dof_count > 0) continue;
+    bool moves = false;
+    for (std::size_t f = 0; f < m.frames() && !moves; ++f)
+      for (std::uint8_t d = 0; d < j.dof_count; ++d) moves = moves || m(f, j.first_dof + d) != 0.0;
+    if (moves) rep.unmatched_joints.push_back(j.name);
+  }
+  Motion out(m.frames(), to.dof_count(), m.frame_time());
+  // Each joint's angles of the previous frame, in decomposition order (zeros before frame 0).
+  std::vector<std::array<double, 3>> previous(to.joint_count(), {0.0, 0.0, 0.0});
+  for (std::size_t f = 0; f < m.frames(); ++f) {
+    const std::span<const double> src = m.frame(f);
+    const std::span<double> dst = out.frame(f);
+    for (std::size_t i = 0; i < to.joint_count(); ++i) {
+      const Joint& t = to.joint(i);
+      if (t.end_site || t.dof_count == 0) continue;
+      const Joint& s = from.joint(source[i]);
+      // Translation: offset + translation is the same in both skeletons.
+      const Vec3 pos = s.offset + local_translation(s, src) - t.offset;
+      for (std::uint8_t d = 0; d < t.dof_count; ++d)
+        if (!is_rotation(t.dofs[d])) dst[t.first_dof + d] = pos[static_cast<int>(dof_axis(t.dofs[d]))];
+      if (t.rotation_count == 0) continue;
+      // Rotation: C_t M_t C_t^T == C_s M_s C_s^T, so M_t = C_t^T R C_t, decomposed about the
+      // target's own axes in its own order (rotation_order is the matrix-product order).
+      // Angles continue the previous frame's (see continuous_euler).
+      const Mat3 r = t.axis.transposed() * local_rotation(s, src) * t.axis;
+      std::array<Axis, 3> axes{};
+      for (std::uint8_t q = 0; q < t.rotation_count; ++q) axes[q] = dof_axis(t.dofs[t.rotation_order[q]]);
+      std::array<double, 3> angles{};
+      if (t.rotation_count == 3) {
+        angles = detail::continuous_euler(r, axes, previous[i]);
+      } else if (t.rotation_count == 2) {
+        // The missing axis goes in the middle: its angle (zero when the motion fits) then
+        // never sits at gimbal lock, and the outer two are exact.
+        const std::array<Axis, 3> order{axes[0], detail::missing_axis(axes[0], axes[1]), axes[1]};
+        const std::array<double, 3> e = to_euler(r, order);
+        // Only to_euler's triple keeps the missing middle angle near zero, so the outer two
+        // are unwrapped one by one instead of switching triples.
+        angles = {detail::unwrap_degrees(e[0], previous[i][0]), detail::unwrap_degrees(e[2], previous[i][1]), 0.0};
+      } else {
+        // One axis: the best-fitting angle about it.
+        const int a = static_cast<int>(axes[0]);
+        const int b = (a + 1) % 3;
+        const int c = (a + 2) % 3;
+        angles = {detail::unwrap_degrees(std::atan2(r(c, b) - r(b, c), r(b, b) + r(c, c)) * kRadToDeg, previous[i][0]),
+                  0.0, 0.0};
+      }
+      previous[i] = angles;
+      for (std::uint8_t q = 0; q < t.rotation_count; ++q) dst[t.first_dof + t.rotation_order[q]] = angles[q];
+      // local_rotation is the whole C M C^T of a joint.
+      const double residual = detail::rotation_angle_between(local_rotation(t, dst), local_rotation(s, src));
+      if (residual > rep.max_residual_degrees) {
+        rep.max_residual_degrees = residual;
+        rep.worst_joint = t.name;
+        rep.worst_frame = f;
+      }
+    }
+  }
+  return out;
+}
+
+inline Clip bvh_to_asf(const Skeleton& bvh, const Motion& m, const Skeleton& asf, TransferReport* report) {
+  Clip out;
+  out.motion = transfer_motion(bvh, m, asf, report);
+  out.skeleton = asf;
   return out;
 }
 
