@@ -4,6 +4,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <optional>
+#include <string>
+
+#include <gtest/gtest.h>
 
 namespace io_test {
 
@@ -75,6 +78,31 @@ inline std::optional<std::filesystem::path> corpus() {
   const char* d = std::getenv("DEEPSIG_DATA");
   if (d == nullptr || *d == '\0') return std::nullopt;
   return std::filesystem::path(d);
+}
+
+/// `s` with the first `from` replaced by `to` (a test bug if `from` is absent).
+inline std::string replace(std::string s, const std::string& from, const std::string& to) {
+  const std::size_t at = s.find(from);
+  EXPECT_NE(at, std::string::npos) << "test bug: '" << from << "' not in the text";
+  if (at != std::string::npos) s.replace(at, from.size(), to);
+  return s;
+}
+
+/// `lf` (LF line ends) rewritten with "lf", "crlf", "cr" or "mixed" line ends.
+inline std::string with_line_ends(const std::string& lf, const std::string& mode) {
+  std::string out;
+  int n = 0;
+  for (const char c : lf) {
+    if (c != '\n') {
+      out += c;
+      continue;
+    }
+    if (mode == "crlf") out += "\r\n";
+    if (mode == "cr") out += "\r";
+    if (mode == "mixed") out += (n % 3 == 0) ? "\r\n" : (n % 3 == 1 ? "\n" : "\r");
+    ++n;
+  }
+  return out;
 }
 
 }  // namespace io_test

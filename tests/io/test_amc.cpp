@@ -44,28 +44,8 @@ const Skeleton& tiny() {
 
 using io_test::corpus;
 
-std::string replace(std::string s, const std::string& from, const std::string& to) {
-  const std::size_t at = s.find(from);
-  EXPECT_NE(at, std::string::npos) << "test bug: '" << from << "' not in the text";
-  if (at != std::string::npos) s.replace(at, from.size(), to);
-  return s;
-}
-
-std::string with_line_ends(const std::string& lf, const std::string& mode) {
-  std::string out;
-  int n = 0;
-  for (const char c : lf) {
-    if (c != '\n') {
-      out += c;
-      continue;
-    }
-    if (mode == "crlf") out += "\r\n";
-    if (mode == "cr") out += "\r";
-    if (mode == "mixed") out += (n % 3 == 0) ? "\r\n" : (n % 3 == 1 ? "\n" : "\r");
-    ++n;
-  }
-  return out;
-}
+using io_test::replace;
+using io_test::with_line_ends;
 
 /// The message parse_amc throws for `text` with the tiny skeleton, or "" if it does not throw.
 std::string amc_error(const std::string& text) {
