@@ -13,14 +13,7 @@
 #include <random>
 #include <string>
 
-#if defined(DEEPSIG_HAVE_EIGEN)
-// GCC 12 reports a false -Wmaybe-uninitialized inside Eigen's AVX-512 packet code when the
-// benchmarks are built with -march=native; it is Eigen's code, not ours.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
-#include <Eigen/Core>
-#endif
+#include "eigen_prelude.hpp"
 
 namespace {
 

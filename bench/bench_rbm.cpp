@@ -16,12 +16,7 @@
 #include <numeric>
 #include <vector>
 
-#if defined(DEEPSIG_HAVE_EIGEN)
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
-#include <Eigen/Core>
-#endif
+#include "eigen_prelude.hpp"
 
 namespace {
 

@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -78,8 +79,17 @@ struct Loaded {
   fs::path asf;        // the ASF used, for AMC
 };
 
+// Skeletons already read, by path: `info` over a folder of AMC files reads each ASF once.
+using AsfCache = std::map<fs::path, deepsig::Skeleton>;
+
+const deepsig::Skeleton& cached_asf(const fs::path& path, AsfCache& cache) {
+  auto it = cache.find(path);
+  if (it == cache.end()) it = cache.emplace(path, deepsig::read_asf(path)).first;
+  return it->second;
+}
+
 // Loads an AMC (with its ASF), a BVH, or an ASF alone (zero frames).
-Loaded load(const fs::path& path, const Options& opt) {
+Loaded load(const fs::path& path, const Options& opt, AsfCache& cache) {
   const std::string ext = extension(path);
   Loaded out;
   if (ext == "bvh") {
@@ -97,11 +107,11 @@ Loaded load(const fs::path& path, const Options& opt) {
                               "sibling asf/ folder for the longest '_'-separated prefix of its "
                               "name); pass --asf FILE");
     }
-    out.clip.skeleton = deepsig::read_asf(out.asf);
+    out.clip.skeleton = cached_asf(out.asf, cache);
     out.clip.motion = deepsig::read_amc(path, out.clip.skeleton, 1.0 / opt.fps);
   } else if (ext == "asf") {
     out.format = "asf";
-    out.clip.skeleton = deepsig::read_asf(path);
+    out.clip.skeleton = cached_asf(path, cache);
     out.clip.motion = deepsig::Motion(0, out.clip.skeleton.dof_count(), 1.0 / opt.fps);
   } else {
     throw deepsig::io_error(path.string() + ": error: unknown file type '." + ext +
@@ -113,10 +123,11 @@ Loaded load(const fs::path& path, const Options& opt) {
 int cmd_info(const Options& opt) {
   int status = 0;
   bool first = true;
+  AsfCache cache;
   if (opt.json) std::printf("[");
   for (const std::string& file : opt.files) {
     try {
-      const Loaded l = load(file, opt);
+      const Loaded l = load(file, opt, cache);
       const auto& m = l.clip.motion;
       const auto& s = l.clip.skeleton;
       if (opt.json) {
@@ -152,7 +163,8 @@ int cmd_convert(const Options& opt) {
   const fs::path in = opt.files[0];
   const fs::path out = opt.files[1];
   try {
-    const Loaded l = load(in, opt);
+    AsfCache cache;
+    const Loaded l = load(in, opt, cache);
     const std::string to = extension(out);
     if (to == "bvh") {
       const deepsig::Clip bvh = l.format == "bvh" ? l.clip : deepsig::asf_to_bvh(l.clip.skeleton, l.clip.motion);

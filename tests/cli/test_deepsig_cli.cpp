@@ -74,6 +74,7 @@ TEST(Cli, InfoJsonHasTheDocumentedKeys) {
                         sample("hdm05/amc/HDM_bd_squat1Reps_001_120.amc"),
                     dir);
   EXPECT_EQ(r.status, 0) << r.err;
+  ASSERT_FALSE(r.out.empty());
   EXPECT_EQ(r.out.front(), '[');
   EXPECT_NE(r.out.find("\"format\": \"amc\", \"frames\": 343, \"fps\": 120, \"bones\": 31, \"dofs\": 62"),
             std::string::npos)

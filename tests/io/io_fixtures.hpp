@@ -3,10 +3,13 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <initializer_list>
 #include <optional>
 #include <string>
 
 #include <gtest/gtest.h>
+
+#include "deepsig/error.hpp"
 
 namespace io_test {
 
@@ -103,6 +106,29 @@ inline std::string with_line_ends(const std::string& lf, const std::string& mode
     ++n;
   }
   return out;
+}
+
+/// One malformed file in tests/data/bad and the message its reader must throw (without the
+/// path prefix, which the check adds).
+struct BadFile {
+  const char* file;
+  const char* message;
+};
+
+/// Reads every file of `cases` from tests/data/bad with `read` and checks the exact
+/// parse_error message, `<path>:line:col: error: ...`.
+template <class Read>
+void expect_bad_files(std::initializer_list<BadFile> cases, Read read) {
+  const std::filesystem::path dir = std::filesystem::path(DEEPSIG_TEST_DATA_DIR) / "bad";
+  for (const BadFile& c : cases) {
+    const std::filesystem::path path = dir / c.file;
+    try {
+      read(path);
+      ADD_FAILURE() << c.file << ": no parse_error";
+    } catch (const deepsig::parse_error& e) {
+      EXPECT_STREQ(e.what(), (path.string() + c.message).c_str());
+    }
+  }
 }
 
 }  // namespace io_test

@@ -233,26 +233,14 @@ TEST(AmcErrors, FrameNumbers) {
 
 TEST(AmcErrors, FilesInTestData) {
   // Small malformed files kept in tests/data/bad (CRLF line ends, as CMU ships them).
-  const fs::path dir = fs::path(DEEPSIG_TEST_DATA_DIR) / "bad";
-  struct Case {
-    const char* file;
-    const char* message;
-  };
-  const Case cases[] = {
-      {"missing_bone.amc", ":8:1: error: frame 1 has no values for bone 'lhumerus'"},
-      {"nan_value.amc", ":6:8: error: lfemur.rx value 'nan' is not finite"},
-      {"value_before_frame.amc", ":4:1: error: values for bone 'root' before the first frame number"},
-      {"empty.amc", ":1:1: error: file is empty"},
-  };
-  for (const Case& c : cases) {
-    const fs::path path = dir / c.file;
-    try {
-      (void)read_amc(path, tiny());
-      ADD_FAILURE() << c.file << ": no parse_error";
-    } catch (const parse_error& e) {
-      EXPECT_STREQ(e.what(), (path.string() + c.message).c_str());
-    }
-  }
+  io_test::expect_bad_files(
+      {
+          {"missing_bone.amc", ":8:1: error: frame 1 has no values for bone 'lhumerus'"},
+          {"nan_value.amc", ":6:8: error: lfemur.rx value 'nan' is not finite"},
+          {"value_before_frame.amc", ":4:1: error: values for bone 'root' before the first frame number"},
+          {"empty.amc", ":1:1: error: file is empty"},
+      },
+      [](const fs::path& path) { (void)read_amc(path, tiny()); });
 }
 
 // ---- the corpus -----------------------------------------------------------------------------

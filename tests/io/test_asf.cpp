@@ -348,25 +348,13 @@ TEST(AsfErrors, Hierarchy) {
 
 TEST(AsfErrors, FilesInTestData) {
   // Small malformed files kept in tests/data/bad (CRLF line ends, as CMU ships them).
-  const fs::path dir = fs::path(DEEPSIG_TEST_DATA_DIR) / "bad";
-  struct Case {
-    const char* file;
-    const char* message;
-  };
-  const Case cases[] = {
-      {"truncated.asf", ":29:1: error: unexpected end of file: 'begin' of a bone on line 23 has no 'end'"},
-      {"limits_mismatch.asf", ":30:5: error: bone 'lfemur' has 2 limits for 3 DOFs"},
-      {"nan_length.asf", ":38:13: error: bone length 'nan' is not finite"},
-  };
-  for (const Case& c : cases) {
-    const fs::path path = dir / c.file;
-    try {
-      (void)read_asf(path);
-      ADD_FAILURE() << c.file << ": no parse_error";
-    } catch (const parse_error& e) {
-      EXPECT_STREQ(e.what(), (path.string() + c.message).c_str());
-    }
-  }
+  io_test::expect_bad_files(
+      {
+          {"truncated.asf", ":29:1: error: unexpected end of file: 'begin' of a bone on line 23 has no 'end'"},
+          {"limits_mismatch.asf", ":30:5: error: bone 'lfemur' has 2 limits for 3 DOFs"},
+          {"nan_length.asf", ":38:13: error: bone length 'nan' is not finite"},
+      },
+      [](const fs::path& path) { (void)read_asf(path); });
 }
 
 // ---- the corpus -----------------------------------------------------------------------------

@@ -200,7 +200,6 @@ inline Skeleton build_skeleton(const RawSkeleton& raw) {
   s.length_unit_ = raw.length_unit;
   s.mass_unit_ = raw.mass_unit;
   s.joints_.reserve(raw.joints.size());
-  std::vector<bool> has_child(raw.joints.size(), false);
   std::uint32_t dof = 0;
   for (std::size_t i = 0; i < raw.joints.size(); ++i) {
     const RawJoint& r = raw.joints[i];
@@ -211,7 +210,6 @@ inline Skeleton build_skeleton(const RawSkeleton& raw) {
     }
     if (i > 0) {
       if (raw.joints[static_cast<std::size_t>(r.parent)].end_site) fail(who + " has an end site as parent");
-      has_child[static_cast<std::size_t>(r.parent)] = true;
     }
     if (!r.end_site) {
       if (r.name.empty()) fail("joint " + std::to_string(i) + " has no name");
@@ -275,7 +273,6 @@ inline Skeleton build_skeleton(const RawSkeleton& raw) {
       }
     }
   }
-  (void)has_child;
   return s;
 }
 
