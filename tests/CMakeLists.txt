@@ -40,6 +40,42 @@ foreach(src IN LISTS DEEPSIG_TEST_SOURCES)
 endforeach()
 file(MAKE_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/tmp")
 
+# The GEMM kernels differ by instruction set (register tile 6 x 8 with pre-broadcast A at SSE2,
+# 6 x 16 at AVX2, 10 x 32 at AVX-512; A read in place from AVX on), and a default build compiles
+# only the baseline one. Where the compiler can target them and this machine can run them (a
+# probe program decides at configure time), the tests of the code that depends on the kernel
+# flavour are built again for AVX2 (x86-64-v3) and AVX-512 (x86-64-v4), test names prefixed
+# "avx2." and "avx512.". The library target itself never gets these flags.
+set(DEEPSIG_ISA_TESTS math/test_gemm.cpp math/test_random.cpp learn/test_rbm.cpp learn/test_encoder.cpp)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  foreach(isa IN ITEMS avx2 avx512)
+    if(isa STREQUAL "avx2")
+      set(_isa_flag "-march=x86-64-v3")
+    else()
+      set(_isa_flag "-march=x86-64-v4")
+    endif()
+    try_run(_isa_run _isa_compile "${CMAKE_CURRENT_BINARY_DIR}/isa_probe_${isa}"
+            "${CMAKE_CURRENT_SOURCE_DIR}/isa/isa_probe.cpp" COMPILE_DEFINITIONS ${_isa_flag})
+    if(NOT _isa_compile OR NOT _isa_run EQUAL 0)
+      message(STATUS "deepsig: ${isa} tests skipped (compiler or CPU without ${_isa_flag})")
+      continue()
+    endif()
+    foreach(rel IN LISTS DEEPSIG_ISA_TESTS)
+      get_filename_component(name ${rel} NAME_WE)
+      get_filename_component(stage ${rel} DIRECTORY)
+      set(target ${stage}_${name}_${isa})
+      add_executable(${target} ${rel})
+      target_link_libraries(${target} PRIVATE deepsig::deepsig GTest::gtest GTest::gtest_main)
+      target_compile_definitions(${target} PRIVATE DEEPSIG_ENABLE_ASSERTS=1
+        DEEPSIG_TEST_DATA_DIR="${DEEPSIG_TEST_DATA_DIR}" DEEPSIG_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+      target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+      target_compile_options(${target} PRIVATE ${_isa_flag})
+      deepsig_target_defaults(${target})
+      gtest_discover_tests(${target} TEST_PREFIX "${isa}." DISCOVERY_TIMEOUT 60)
+    endforeach()
+  endforeach()
+endif()
+
 # The ODR test: two translation units that both include everything, linked together.
 add_executable(odr_test odr/odr_a.cpp odr/odr_b.cpp)
 target_link_libraries(odr_test PRIVATE deepsig::deepsig GTest::gtest GTest::gtest_main)

@@ -7,9 +7,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -336,6 +338,78 @@ TEST(Rbm, VisibleMeansAndEncodeAreConsistent) {
       EXPECT_NEAR(back(i, k), 1.0 / (1.0 + std::exp(-x)), 1e-6);
     }
   }
+}
+
+// train() computes the momentum step inside the weight-gradient product and keeps packed
+// copies of W current strip by strip; this replays the documented recipe (shuffle, batches,
+// cd_gradient, inc = momentum * inc + rate * (grad - decay * W), W += inc) by hand with the same
+// random stream and compares. Only rounding may differ (the fused step adds in another order),
+// so the models agree to float precision, not to the bit. 330 rows x 40 -> 37: a ragged last
+// batch, several register tiles and panels, momentum switching after epoch 1.
+TEST(Rbm, TrainFollowsTheDocumentedUpdate) {
+  Rng data_rng(19);
+  Matrix<float> data(330, 40);
+  for (std::size_t r = 0; r < data.rows(); ++r) {
+    for (float& x : data.row(r)) x = static_cast<float>(data_rng.normal());
+  }
+  deepsig::RbmTrainOptions opt;
+  opt.epochs = 3;
+  opt.batch_size = 50;
+  opt.momentum_switch_epoch = 1;
+  opt.learning_rate = 0.01f;
+  Rng rng_a(77);
+  GaussianRbm a(40, 37);
+  a.initialize(rng_a, 0.1f);
+  GaussianRbm b = a;
+  Rng rng_b = rng_a;
+  const auto history = a.train(data, opt, rng_a);
+  ASSERT_EQ(history.size(), 3u);
+
+  deepsig::RbmWorkspace work;
+  work.resize(opt.batch_size, 40, 37);
+  deepsig::RbmGradient grad, inc;
+  grad.resize(40, 37);
+  inc.resize(40, 37);
+  std::vector<std::uint32_t> order(data.rows());
+  for (std::uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+  Matrix<float> batch(opt.batch_size, 40);
+  const float rate = *opt.learning_rate;
+  for (std::uint32_t epoch = 0; epoch < opt.epochs; ++epoch) {
+    deepsig::shuffle(std::span<std::uint32_t>(order), rng_b);
+    const float momentum = epoch < opt.momentum_switch_epoch ? opt.momentum_initial : opt.momentum_final;
+    double err = 0.0;
+    for (std::size_t start = 0; start < data.rows(); start += opt.batch_size) {
+      const std::size_t rows = std::min<std::size_t>(opt.batch_size, data.rows() - start);
+      for (std::size_t r = 0; r < rows; ++r) {
+        for (std::size_t i = 0; i < 40; ++i) batch(r, i) = data(order[start + r], i);
+      }
+      err += b.cd_gradient(batch.view().rows_range(0, rows), 1, rng_b, work, grad);
+      for (std::size_t i = 0; i < 40; ++i) {
+        for (std::size_t j = 0; j < 37; ++j) {
+          float& d = inc.weights(i, j);
+          d = momentum * d + rate * (grad.weights(i, j) - opt.weight_decay * b.weights()(i, j));
+          b.weights()(i, j) += d;
+        }
+        inc.visible_bias[i] = momentum * inc.visible_bias[i] + rate * grad.visible_bias[i];
+        b.visible_bias()[i] += inc.visible_bias[i];
+      }
+      for (std::size_t j = 0; j < 37; ++j) {
+        inc.hidden_bias[j] = momentum * inc.hidden_bias[j] + rate * grad.hidden_bias[j];
+        b.hidden_bias()[j] += inc.hidden_bias[j];
+      }
+    }
+    EXPECT_NEAR(history[epoch].reconstruction_error, err / (330.0 * 40.0), 1e-4) << "epoch " << epoch + 1;
+  }
+  double max_diff = 0.0, max_w = 0.0;
+  for (std::size_t i = 0; i < 40; ++i) {
+    for (std::size_t j = 0; j < 37; ++j) {
+      max_diff = std::max(max_diff, static_cast<double>(std::abs(a.weights()(i, j) - b.weights()(i, j))));
+      max_w = std::max(max_w, static_cast<double>(std::abs(b.weights()(i, j))));
+    }
+  }
+  EXPECT_GT(max_w, 0.05);  // the weights did move
+  EXPECT_LT(max_diff, 1e-4 * max_w);
+  for (std::size_t j = 0; j < 37; ++j) EXPECT_NEAR(a.hidden_bias()[j], b.hidden_bias()[j], 1e-5);
 }
 
 }  // namespace

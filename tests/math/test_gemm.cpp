@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -347,6 +348,84 @@ TEST(Gemm, PackedMatrixRepackReusesBufferCorrectly) {
   deepsig::gemm_nn(a, packed, c, 1.0f, 0.0f);
   deepsig::gemm_nn(a, small, want, 1.0f, 0.0f);
   EXPECT_EQ(c, want);
+}
+
+// op(A) read in place (AVX builds: whole register tiles of Op::n and Op::t operands) and
+// packed (edge tiles, strides that are multiples of 256 bytes, SSE2, the plain-loop kernel):
+// row counts around the register tile (8 at AVX2 and SSE2, 10 at AVX-512) and the row block
+// (mc: 96 or 90), and k chosen so that the parents' strides (k + 5 for nn and nt, m + 5 for tn)
+// include multiples of 256 bytes.
+TEST(Gemm, DirectAndPackedAAtTileAndBlockBorders) {
+  std::mt19937 rng(51);
+  for (Form f : {Form::nn, Form::tn, Form::nt})
+    for (std::size_t m : {9u, 10u, 11u, 19u, 20u, 59u, 89u, 90u, 91u, 96u, 97u, 100u, 181u})
+      for (std::size_t n : {16u, 33u, 200u})
+        for (std::size_t k : {59u, 60u, 257u})
+          check_problem<float>(f, m, n, k, 0.5f, 0.25f, rng,
+                               [](Form ff, MatrixView<const float> a, MatrixView<const float> b, MatrixView<float> c,
+                                  float a1, float b1) { run_fast<float>(ff, a, b, c, a1, b1, {}); });
+}
+
+// Reading A in place or from packed panels must not change a bit: the same A stored with a
+// stride of 64 floats (256 bytes: always packed) and of 67 floats (read in place on AVX).
+TEST(Gemm, ResultDoesNotDependOnAStride) {
+  std::mt19937 rng(52);
+  for (Form f : {Form::nn, Form::tn}) {
+    // op(A) is m x k; A's row length (k for nn, m for tn) must fit the 64-float stride.
+    const std::size_t m = f == Form::nn ? 100 : 60, n = 200, k = f == Form::nn ? 59 : 100;
+    const std::size_t ar = f == Form::tn ? k : m, ac = f == Form::tn ? m : k;
+    Matrix<float> a64(ar, 64), a67(ar, 67), b(k, n), c64(m, n), c67(m, n);
+    fill_random(a64.view(), rng);
+    fill_random(b.view(), rng);
+    for (std::size_t r = 0; r < ar; ++r)
+      for (std::size_t q = 0; q < ac; ++q) a67(r, q) = a64(r, q);
+    const auto v64 = a64.view().block(0, 0, ar, ac);
+    const auto v67 = a67.view().block(0, 0, ar, ac);
+    if (f == Form::nn) {
+      deepsig::gemm_nn<float>(v64, b.view(), c64.view(), 1.0f, 0.0f);
+      deepsig::gemm_nn<float>(v67, b.view(), c67.view(), 1.0f, 0.0f);
+    } else {
+      deepsig::gemm_tn<float>(v64, b.view(), c64.view(), 1.0f, 0.0f);
+      deepsig::gemm_tn<float>(v67, b.view(), c67.view(), 1.0f, 0.0f);
+    }
+    EXPECT_TRUE(c64 == c67) << name(f);
+  }
+}
+
+// repack_rows after changing strips of the source gives the panels of a fresh pack, in both
+// orientations: whole panel-wide strips, a ragged last strip, and (not transposed) strips that
+// straddle a depth block (kc = 256).
+TEST(Gemm, RepackRowsMatchesFreshPack) {
+  std::mt19937 rng(53);
+  Matrix<float> w(750, 200), x(37, 750), h(37, 200), got(37, 200), want(37, 200), gotv(37, 750), wantv(37, 750);
+  fill_random(w.view(), rng);
+  fill_random(x.view(), rng);
+  fill_random(h.view(), rng);
+  deepsig::PackedMatrix<float> pw, pwt;
+  pw.pack(w);
+  pwt.pack_transposed(w);
+  const std::size_t strip = deepsig::PackedMatrix<float>::panel_width();
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  auto change = [&](std::size_t first, std::size_t count) {
+    for (std::size_t i = first; i < first + count; ++i)
+      for (float& v : w.row(i)) v += u(rng);
+  };
+  for (std::size_t first = 0; first < 750; first += strip) {
+    const std::size_t count = std::min(strip, 750 - first);
+    if ((first / strip) % 3 == 1) continue;  // some strips stay as they were
+    change(first, count);
+    pw.repack_rows(w, first, count);
+    pwt.repack_rows(w, first, count);
+  }
+  change(250, 20);  // straddles the depth block at 256
+  pw.repack_rows(w, 250, 20);
+  pwt.repack_rows(w, 224, 64);  // transposed: whole panels only
+  deepsig::gemm_nn(x, pw, got, 1.0f, 0.0f);
+  deepsig::gemm_nn(x, w, want, 1.0f, 0.0f);
+  EXPECT_TRUE(got == want);
+  deepsig::gemm_nn(h, pwt, gotv, 1.0f, 0.0f);
+  deepsig::gemm_nt(h, w, wantv, 1.0f, 0.0f);
+  EXPECT_TRUE(gotv == wantv);
 }
 
 }  // namespace

@@ -166,4 +166,76 @@ TEST(DeriveSeed, StreamsDiffer) {
   EXPECT_EQ(deepsig::derive_seed(1, 3), deepsig::derive_seed(1, 3));
 }
 
+// xoshiro128+ one value at a time, written from the published algorithm (Blackman and Vigna,
+// xoshiro128plus.c): the reference LaneRng's lanes must follow.
+struct Xoshiro128Plus {
+  std::uint32_t s[4];
+  static std::uint32_t rotl(std::uint32_t x, int k) { return (x << k) | (x >> (32 - k)); }
+  std::uint32_t next() {
+    const std::uint32_t result = s[0] + s[3];
+    const std::uint32_t t = s[1] << 9;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = rotl(s[3], 11);
+    return result;
+  }
+};
+
+TEST(LaneRng, LanesAreXoshiro128PlusSeededFromTheRng) {
+  Rng seeder(77);
+  Rng copy = seeder;
+  deepsig::LaneRng lanes(seeder);
+  constexpr std::size_t kL = deepsig::LaneRng::kLanes;
+  std::vector<Xoshiro128Plus> ref(kL);
+  for (auto& r : ref) {
+    const std::uint64_t a = copy.next_u64(), b = copy.next_u64();
+    r.s[0] = static_cast<std::uint32_t>(a);
+    r.s[1] = static_cast<std::uint32_t>(a >> 32);
+    r.s[2] = static_cast<std::uint32_t>(b);
+    r.s[3] = static_cast<std::uint32_t>(b >> 32);
+  }
+  EXPECT_EQ(seeder.next_u64(), copy.next_u64()) << "the seeding must use exactly 2 draws per lane";
+  std::vector<float> out(kL * 50);
+  lanes.fill(out);
+  for (std::size_t step = 0; step < 50; ++step) {
+    for (std::size_t l = 0; l < kL; ++l) {
+      const float want = static_cast<float>(ref[l].next() >> 8) * 0x1.0p-24f;
+      ASSERT_EQ(out[step * kL + l], want) << "step " << step << " lane " << l;
+    }
+  }
+}
+
+TEST(LaneRng, FillsAnyLengthDeterministicallyAndUniformly) {
+  Rng r1(3), r2(3);
+  deepsig::LaneRng a(r1), b(r2);
+  std::vector<float> x(37), y(48);
+  a.fill(x);  // two whole steps and 5 of a third; the rest of the third is discarded
+  b.fill(y);
+  for (std::size_t i = 0; i < x.size(); ++i) EXPECT_EQ(x[i], y[i]) << i;
+  std::vector<float> next_a(16), next_b(16);
+  a.fill(next_a);
+  b.fill(next_b);
+  EXPECT_EQ(next_a, next_b);  // both consumed three steps
+
+  // Range, mean and a 20-bin histogram over a million values.
+  std::vector<float> u(1 << 20);
+  a.fill(u);
+  std::vector<int> hist(20, 0);
+  double sum = 0.0;
+  for (const float v : u) {
+    ASSERT_GE(v, 0.0f);
+    ASSERT_LT(v, 1.0f);
+    sum += v;
+    ++hist[static_cast<std::size_t>(v * 20.0f)];
+  }
+  EXPECT_NEAR(sum / static_cast<double>(u.size()), 0.5, 0.002);
+  double chi2 = 0.0;
+  const double expect = static_cast<double>(u.size()) / 20.0;
+  for (const int h : hist) chi2 += (h - expect) * (h - expect) / expect;
+  EXPECT_LT(chi2, 50.0);  // 19 degrees of freedom: p < 1e-4 for a correct generator
+}
+
 }  // namespace

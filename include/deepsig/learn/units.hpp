@@ -103,19 +103,25 @@ struct BernoulliUnits {
     }
   }
   static void reconstruct(MatrixView<float> m, Rng&) noexcept { activate(m); }
+  /// Replaces every probability p in m by a state, 1 with probability p. The uniforms come from
+  /// a LaneRng seeded from `rng` (one per call, 32 draws of rng), filled a row at a time, then a
+  /// branch-free compare loop that vectorizes (on real data the comparison is a coin flip that
+  /// a branch predictor cannot learn).
   static void sample(MatrixView<float> m, Rng& rng) noexcept {
-    // Two passes per block of 64: the serial generator fills a buffer, then a branch-free
-    // compare loop that vectorizes (on real data the comparison is a coin flip that a branch
-    // predictor cannot learn). Same random numbers, same order as one element at a time.
-    constexpr std::size_t kBlock = 64;
+    LaneRng lanes(rng);
+    sample_from(m, m, lanes);
+  }
+  /// out(r, j) = 1 if u < p(r, j) else 0 with u from `lanes`; out may be p itself.
+  static void sample_from(MatrixView<const float> p, MatrixView<float> out, LaneRng& lanes) noexcept {
+    constexpr std::size_t kBlock = 256;
     float u[kBlock];
-    for (std::size_t r = 0; r < m.rows(); ++r) {
-      const auto row = m.row(r);
-      for (std::size_t start = 0; start < row.size(); start += kBlock) {
-        const std::size_t len = (std::min)(kBlock, row.size() - start);
-        for (std::size_t k = 0; k < len; ++k) u[k] = rng.uniform_float();
-        float* const p = row.data() + start;
-        for (std::size_t k = 0; k < len; ++k) p[k] = u[k] < p[k] ? 1.0f : 0.0f;
+    for (std::size_t r = 0; r < p.rows(); ++r) {
+      const float* const src = p.row(r).data();
+      float* const dst = out.row(r).data();
+      for (std::size_t start = 0; start < p.cols(); start += kBlock) {
+        const std::size_t len = (std::min)(kBlock, p.cols() - start);
+        lanes.fill(std::span<float>(u, len));
+        for (std::size_t k = 0; k < len; ++k) dst[start + k] = u[k] < src[start + k] ? 1.0f : 0.0f;
       }
     }
   }

@@ -82,6 +82,16 @@ class PackedMatrix {
   /// Packs op(B) = b^T (k = b.cols(), n = b.rows()), for products A * b^T.
   void pack_transposed(MatrixView<const std::type_identity_t<S>> b);
 
+  /// Refreshes the packed copy of rows [first, first + count) of `b` after they changed; b is
+  /// the matrix of the last pack() or pack_transposed() (same shape, asserted) and the other
+  /// rows must be unchanged. For a caller that updates b strip by strip (RBM training does,
+  /// after every mini-batch): each strip is repacked while it is still in cache, instead of
+  /// reading all of b again. After pack_transposed, `first` must be a multiple of
+  /// panel_width() and `count` too unless the strip ends at the last row (asserted).
+  void repack_rows(MatrixView<const std::type_identity_t<S>> b, std::size_t first, std::size_t count);
+  /// Columns per packed panel (the kernel's register tile width; depends on the compile flags).
+  [[nodiscard]] static constexpr std::size_t panel_width() noexcept;
+
   /// k: rows of op(B).
   [[nodiscard]] std::size_t rows() const noexcept { return rows_; }
   /// n: columns of op(B).
@@ -93,6 +103,7 @@ class PackedMatrix {
   void pack_impl(MatrixView<const S> b, bool transposed);
   std::vector<S> panels_;
   std::size_t rows_ = 0, cols_ = 0;
+  bool transposed_ = false;
 };
 
 /// C = beta * C + alpha * A * op(B) with op(B) packed. A: m x k, C: m x n (asserted

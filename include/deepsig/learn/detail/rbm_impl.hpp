@@ -59,6 +59,29 @@ double enumerate_log_sum(std::size_t n, std::size_t m, std::span<const float> c,
   return acc.value();
 }
 
+// dst.row(r) = src.row(rows[r]). The rows of a shuffled epoch are scattered over a data set
+// larger than the caches, so each copy waits for memory; prefetching the rows a few copies
+// ahead keeps several rows in flight instead of one (measured: the gather of a 100 x 750 batch
+// from 48 MB of data took about 4% of a CD-1 epoch without it).
+inline void gather_rows(MatrixView<const float> src, std::span<const std::uint32_t> rows, MatrixView<float> dst) {
+  constexpr std::size_t kAhead = 4;
+  constexpr std::size_t kLine = 64 / sizeof(float);
+  auto prefetch = [&](std::size_t r) {
+#if defined(__GNUC__)
+    const float* const p = src.row(rows[r]).data();
+    for (std::size_t i = 0; i < src.cols(); i += kLine) __builtin_prefetch(p + i, 0, 3);
+#else
+    (void)r;
+#endif
+  };
+  for (std::size_t r = 0; r < (std::min)(kAhead, rows.size()); ++r) prefetch(r);
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    if (r + kAhead < rows.size()) prefetch(r + kAhead);
+    const auto from = src.row(rows[r]);
+    std::copy(from.begin(), from.end(), dst.row(r).begin());
+  }
+}
+
 inline std::string format_double(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", v);
@@ -66,31 +89,33 @@ inline std::string format_double(double v) {
 }
 
 // W packed for the products of one CD-k step: `w` as the right operand of v W (k + 1 times:
-// data and reconstructions), `wt` as W^T for h W^T (k times). Two packs per step instead of
-// 2k + 1 inside the products; train() keeps the buffers for all its batches, so they are
-// allocated once. Results are bit-identical to the unpacked products.
+// data and reconstructions), `wt` as W^T for h W^T (k times). train() packs both once, then
+// refreshes them strip by strip in its weight update pass (PackedMatrix::repack_rows), while
+// each strip of W is in cache; the products with them give the same bits as unpacked ones.
 struct CdPackedWeights {
   PackedMatrix<float> w;
   PackedMatrix<float> wt;
 };
 
-// sigmoid(v W + b) into out, with W packed (same arithmetic as Rbm::hidden_probabilities).
-inline void hidden_probabilities_packed(MatrixView<const float> v, const PackedMatrix<float>& w,
-                                        std::span<const float> hidden_bias, MatrixView<float> out,
-                                        unsigned threads) {
-  gemm_nn<float>(v, w, out, 1.0f, 0.0f, GemmOptions{threads});
-  for (std::size_t r = 0; r < out.rows(); ++r) {
-    const auto row = out.row(r);
-    for (std::size_t j = 0; j < row.size(); ++j) row[j] = sigmoid(row[j] + hidden_bias[j]);
-  }
-}
+// Where one CD step puts its weight statistics S = v0^T p0 - vk^T pk (summed over the batch):
+// dst = beta * dst + alpha * S. cd_gradient asks for the mean (alpha = 1 / n, beta = 0);
+// train() for the momentum step itself (alpha = rate / n, beta = momentum, dst = increment),
+// which saves a pass over a gradient matrix the size of W.
+struct CdWeightTarget {
+  MatrixView<float> dst;
+  float alpha = 1.0f;
+  float beta = 0.0f;
+};
 
-// The body of Rbm::cd_gradient (same contract). With `packed`, W is packed into it once and
-// the products use it (train()); without, the products pack W themselves, so a direct
-// cd_gradient call allocates nothing beyond the GEMM's reused per-thread scratch. Same bits.
+// One CD-k step on `batch` (the contract of Rbm::cd_gradient, with the statistics delivered as
+// above). visible_sum and hidden_sum receive the batch sums of v0 - vk and p0 - pk (not yet
+// divided by n). With `packed` (train()), the products use W packed there, which must be current;
+// without, the products pack W themselves, so a direct cd_gradient call allocates nothing beyond
+// the GEMM's reused per-thread scratch. Same bits either way.
 template <VisibleUnits V>
-double cd_gradient_with(const Rbm<V>& rbm, MatrixView<const float> batch, std::uint32_t k, Rng& rng,
-                        RbmWorkspace& work, RbmGradient& grad, unsigned threads, CdPackedWeights* packed);
+double cd_step(const Rbm<V>& rbm, MatrixView<const float> batch, std::uint32_t k, Rng& rng, RbmWorkspace& work,
+               std::span<float> visible_sum, std::span<float> hidden_sum, CdWeightTarget target, unsigned threads,
+               CdPackedWeights* packed);
 
 }  // namespace detail
 
@@ -193,89 +218,103 @@ double Rbm<V>::reconstruction_error(MatrixView<const float> data, unsigned threa
 template <VisibleUnits V>
 double Rbm<V>::cd_gradient(MatrixView<const float> batch, std::uint32_t k, Rng& rng, RbmWorkspace& work,
                            RbmGradient& grad, unsigned threads) const {
-  return detail::cd_gradient_with(*this, batch, k, rng, work, grad, threads, nullptr);
+  DEEPSIG_ASSERT(grad.weights.rows() == visible() && grad.weights.cols() == hidden());
+  DEEPSIG_ASSERT(batch.rows() > 0);
+  const float inv_n = 1.0f / static_cast<float>(batch.rows());
+  const double err = detail::cd_step(*this, batch, k, rng, work, std::span<float>(grad.visible_bias),
+                                     std::span<float>(grad.hidden_bias),
+                                     detail::CdWeightTarget{grad.weights.view(), inv_n, 0.0f}, threads, nullptr);
+  for (float& g : grad.visible_bias) g *= inv_n;
+  for (float& g : grad.hidden_bias) g *= inv_n;
+  return err;
 }
 
 template <VisibleUnits V>
-double detail::cd_gradient_with(const Rbm<V>& rbm, MatrixView<const float> batch, std::uint32_t k, Rng& rng,
-                                RbmWorkspace& work, RbmGradient& grad, unsigned threads,
-                                CdPackedWeights* packed) {
+double detail::cd_step(const Rbm<V>& rbm, MatrixView<const float> batch, std::uint32_t k, Rng& rng,
+                       RbmWorkspace& work, std::span<float> visible_sum, std::span<float> hidden_sum,
+                       CdWeightTarget target, unsigned threads, CdPackedWeights* packed) {
   const std::size_t n = batch.rows(), nv = rbm.visible(), nh = rbm.hidden();
   DEEPSIG_ASSERT(batch.cols() == nv && 2 * n <= work.visible.rows() && n > 0 && k >= 1);
-  DEEPSIG_ASSERT(grad.weights.rows() == nv && grad.weights.cols() == nh);
-  DEEPSIG_ASSERT(work.squared_error.size() == nv);
+  DEEPSIG_ASSERT(target.dst.rows() == nv && target.dst.cols() == nh);
+  DEEPSIG_ASSERT(visible_sum.size() == nv && hidden_sum.size() == nh && work.squared_error.size() == nv);
   const MatrixView<float> v0 = work.visible.view().rows_range(0, n);
   const MatrixView<float> vk = work.visible.view().rows_range(n, n);
   const MatrixView<float> p0 = work.hidden.view().rows_range(0, n);
   const MatrixView<float> pk = work.hidden.view().rows_range(n, n);
   const MatrixView<float> h = work.h.view().rows_range(0, n);
   const GemmOptions gemm{threads};
-  const std::span<const float> visible_bias = rbm.visible_bias();
-  const std::span<const float> hidden_bias = rbm.hidden_bias();
+  const float* const a = rbm.visible_bias().data();
+  const float* const b = rbm.hidden_bias().data();
   if (batch.data() != v0.data() || batch.stride() != v0.stride()) copy<float>(batch, v0);
-  if (packed != nullptr) {
-    packed->w.pack(rbm.weights());
-    packed->wt.pack_transposed(rbm.weights());
-  }
-  auto hidden = [&](MatrixView<const float> v, MatrixView<float> out) {
+  // out = v W (pre-activations; the callers add b and apply the sigmoid in their own pass).
+  auto times_w = [&](MatrixView<const float> v, MatrixView<float> out) {
     if (packed != nullptr)
-      hidden_probabilities_packed(v, packed->w, hidden_bias, out, threads);
+      gemm_nn<float>(v, packed->w, out, 1.0f, 0.0f, gemm);
     else
-      rbm.hidden_probabilities(v, out, threads);
+      gemm_nn<float>(v, rbm.weights(), out, 1.0f, 0.0f, gemm);
   };
+  LaneRng lanes(rng);
+  // p = sigmoid(x + b) in place for every row of x, and the sampled states into h, row by row
+  // while the row is in L1.
+  auto probabilities_and_states = [&](MatrixView<float> x) {
+    for (std::size_t r = 0; r < n; ++r) {
+      float* const row = x.row(r).data();
+      for (std::size_t j = 0; j < nh; ++j) row[j] = sigmoid(row[j] + b[j]);
+      BernoulliUnits::sample_from(x.rows_range(r, 1), h.rows_range(r, 1), lanes);
+    }
+  };
+  // Per-unit accumulators keep the statistics loops element-wise (vectorizable) instead of one
+  // serial sum.
+  float* const gv = visible_sum.data();
+  float* const gh = hidden_sum.data();
+  float* const se = work.squared_error.data();
+  std::fill(gv, gv + nv, 0.0f);
+  std::fill(gh, gh + nh, 0.0f);
+  std::fill(se, se + nv, 0.0f);
 
   // Positive phase: probabilities for the statistics, sampled states to drive the chain
-  // (Hinton's guide, section 3.1-3.3).
-  hidden(v0, p0);
-  copy<float>(p0, h);
-  BernoulliUnits::sample(h, rng);
+  // (Hinton's guide, sections 3.1-3.3).
+  times_w(v0, p0);
+  probabilities_and_states(p0);
   for (std::uint32_t step = 1; step <= k; ++step) {
     if (packed != nullptr)
       gemm_nn<float>(h, packed->wt, vk, 1.0f, 0.0f, gemm);  // h W^T
     else
       gemm_nt<float>(h, rbm.weights(), vk, 1.0f, 0.0f, gemm);
-    add_row_vector(vk, visible_bias);
-    V::reconstruct(vk, rng);
-    hidden(vk, pk);
-    if (step < k) {
-      copy<float>(pk, h);
-      BernoulliUnits::sample(h, rng);
+    // Reconstruction, row by row; after the last step the visible statistics and the squared
+    // error in the same pass.
+    for (std::size_t r = 0; r < n; ++r) {
+      float* const y = vk.row(r).data();
+      for (std::size_t i = 0; i < nv; ++i) y[i] += a[i];
+      V::reconstruct(vk.rows_range(r, 1), rng);
+      if (step == k) {
+        const float* const x = v0.row(r).data();
+        for (std::size_t i = 0; i < nv; ++i) {
+          const float d = x[i] - y[i];
+          gv[i] += d;
+          se[i] += d * d;
+        }
+      }
     }
+    times_w(vk, pk);
+    if (step < k) probabilities_and_states(pk);
   }
-
-  const float inv_n = 1.0f / static_cast<float>(n);
-  // Bias gradients and the reconstruction error in one pass; per-unit accumulators keep the
-  // inner loops element-wise (vectorizable) instead of one serial sum.
-  float* const gv = grad.visible_bias.data();
-  float* const gh = grad.hidden_bias.data();
-  float* const se = work.squared_error.data();
-  std::fill(gv, gv + nv, 0.0f);
-  std::fill(gh, gh + nh, 0.0f);
-  std::fill(se, se + nv, 0.0f);
+  // Hidden statistics in the pass that finishes pk; pk is stored negated for the stacked
+  // product below.
   for (std::size_t r = 0; r < n; ++r) {
-    const float* const a = v0.row(r).data();
-    const float* const b = vk.row(r).data();
-    for (std::size_t i = 0; i < nv; ++i) {
-      const float d = a[i] - b[i];
-      gv[i] += d;
-      se[i] += d * d;
-    }
-    const float* const c = p0.row(r).data();
+    const float* const q = p0.row(r).data();
     float* const e = pk.row(r).data();
     for (std::size_t j = 0; j < nh; ++j) {
-      gh[j] += c[j] - e[j];
-      e[j] = -e[j];  // for the stacked product below
+      const float p = sigmoid(e[j] + b[j]);
+      gh[j] += q[j] - p;
+      e[j] = -p;
     }
   }
-  // Weight gradient (v0^T p0 - vk^T pk) / n as one product [v0; vk]^T [p0; -pk].
-  gemm_tn<float>(work.visible.view().rows_range(0, 2 * n), work.hidden.view().rows_range(0, 2 * n),
-                 grad.weights.view(), inv_n, 0.0f, gemm);
+  // Weight statistics v0^T p0 - vk^T pk as one product [v0; vk]^T [p0; -pk].
+  gemm_tn<float>(work.visible.view().rows_range(0, 2 * n), work.hidden.view().rows_range(0, 2 * n), target.dst,
+                 target.alpha, target.beta, gemm);
   double err = 0.0;
-  for (std::size_t i = 0; i < nv; ++i) {
-    gv[i] *= inv_n;
-    err += se[i];
-  }
-  for (std::size_t j = 0; j < nh; ++j) gh[j] *= inv_n;
+  for (std::size_t i = 0; i < nv; ++i) err += se[i];
   return err;
 }
 
@@ -318,10 +357,15 @@ std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTra
   const std::size_t batch = (std::min)(static_cast<std::size_t>(options.batch_size), n);
   RbmWorkspace work;
   work.resize(batch, nv, nh);
+  // grad holds only the bias sums here: the weight statistics go straight into inc.
   RbmGradient grad, inc;
-  grad.resize(nv, nh);
+  grad.visible_bias.assign(nv, 0.0f);
+  grad.hidden_bias.assign(nh, 0.0f);
   inc.resize(nv, nh);
-  detail::CdPackedWeights packed;  // reused by every batch
+  detail::CdPackedWeights packed;  // kept current by the update pass below
+  packed.w.pack(weights_.view());
+  packed.wt.pack_transposed(weights_.view());
+  constexpr std::size_t kStrip = PackedMatrix<float>::panel_width();
   std::vector<std::uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0u);
 
@@ -335,34 +379,40 @@ std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTra
     for (std::size_t start = 0; start < n; start += batch) {
       const std::size_t rows = (std::min)(batch, n - start);
       const MatrixView<float> v0 = work.batch_rows(rows);
-      for (std::size_t r = 0; r < rows; ++r) {
-        const auto src = data.row(order[start + r]);
-        std::copy(src.begin(), src.end(), v0.row(r).begin());
-      }
-      const double batch_err =
-          detail::cd_gradient_with(*this, v0, options.cd_k, rng, work, grad, options.threads, &packed);
+      detail::gather_rows(data, std::span<const std::uint32_t>(order).subspan(start, rows), v0);
+      // The step writes inc = momentum * inc + rate * (v0^T p0 - vk^T pk) / n directly;
+      // the decay term and W += inc follow in one pass. Biases are not decayed.
+      const float step_rate = rate / static_cast<float>(rows);
+      const double batch_err = detail::cd_step(
+          *this, v0, options.cd_k, rng, work, std::span<float>(grad.visible_bias), std::span<float>(grad.hidden_bias),
+          detail::CdWeightTarget{inc.weights.view(), step_rate, momentum}, options.threads, &packed);
       if (!std::isfinite(batch_err)) {
         throw training_error(where + " diverged in epoch " + std::to_string(epoch + 1) +
                              ": reconstruction error is not finite (learning rate " +
                              detail::format_double(rate) + " is too high?)");
       }
       err += batch_err;
-      // inc = momentum * inc + rate * (grad - decay * W); W += inc. Biases are not decayed.
-      for (std::size_t i = 0; i < nv; ++i) {
-        const auto w = weights_.row(i);
-        const auto g = grad.weights.row(i);
-        const auto d = inc.weights.row(i);
-        for (std::size_t j = 0; j < nh; ++j) {
-          d[j] = momentum * d[j] + rate * (g[j] - options.weight_decay * w[j]);
-          w[j] += d[j];
+      const float rate_decay = rate * options.weight_decay;
+      for (std::size_t first = 0; first < nv; first += kStrip) {
+        const std::size_t count = (std::min)(kStrip, nv - first);
+        for (std::size_t i = first; i < first + count; ++i) {
+          float* const w = weights_.row(i).data();
+          float* const d = inc.weights.row(i).data();
+          for (std::size_t j = 0; j < nh; ++j) {
+            const float step = d[j] - rate_decay * w[j];
+            d[j] = step;
+            w[j] += step;
+          }
         }
+        packed.w.repack_rows(weights_.view(), first, count);
+        packed.wt.repack_rows(weights_.view(), first, count);
       }
       for (std::size_t i = 0; i < nv; ++i) {
-        inc.visible_bias[i] = momentum * inc.visible_bias[i] + rate * grad.visible_bias[i];
+        inc.visible_bias[i] = momentum * inc.visible_bias[i] + step_rate * grad.visible_bias[i];
         visible_bias_[i] += inc.visible_bias[i];
       }
       for (std::size_t j = 0; j < nh; ++j) {
-        inc.hidden_bias[j] = momentum * inc.hidden_bias[j] + rate * grad.hidden_bias[j];
+        inc.hidden_bias[j] = momentum * inc.hidden_bias[j] + step_rate * grad.hidden_bias[j];
         hidden_bias_[j] += inc.hidden_bias[j];
       }
     }

@@ -107,6 +107,22 @@ inline constexpr bool kPreBroadcastA = true;
 inline constexpr bool kPreBroadcastA = false;
 #endif
 
+/// Where the vector kernel reads op(A) from: packed micro-panels (the classic layout, and the
+/// only one for pre-broadcast A and the plain-loop kernel), or straight from the caller's
+/// matrix, row-major (`rows`: element (i, p) at a[i * lda + p], Op::n) or transposed (`cols`:
+/// a[p * lda + i], Op::t). With AVX the broadcast of an A element is a load from any address,
+/// so packing A buys nothing but a copy: for the RBM shapes (m = 100 rows, k = 750) that copy
+/// was about 3% of a CD-1 epoch. Only whole MR-row tiles are read in place (the edge tile is
+/// packed, zero-padded), and only when the row stride is not a multiple of 256 bytes: such
+/// strides put the rows of a tile into a few L1 cache sets, where packing avoids the conflicts.
+enum class AMode : unsigned char { packed, rows, cols };
+template <class S, bool Vector>
+inline constexpr bool kDirectA = Vector && !kPreBroadcastA;
+template <class S>
+constexpr bool direct_a_stride_ok(std::size_t lda) noexcept {
+  return (lda * sizeof(S)) % 256 != 0;
+}
+
 /// Blocking of one kernel flavour for scalar type S. All sizes in elements.
 template <class S, bool Vector>
 struct Tiles {
@@ -118,7 +134,7 @@ struct Tiles {
   // accumulators + 2 B vectors + 2 temporaries), measured on Zen 5. At SSE2, in one run of
   // bench_gemm: 6 x 8 with pre-broadcast A 1.1-1.35x faster than 4 x 8 without it (the
   // tile used before), 6 x 8 without pre-broadcast and 4 x 8 with it in between.
-  static constexpr std::size_t mr = Vector ? (kVectorBytes == 64 ? 8 : 6) : 6;
+  static constexpr std::size_t mr = Vector ? (kVectorBytes == 64 ? 10 : 6) : 6;
   static constexpr std::size_t nr = Vector ? 2 * lanes : 16;
   // Depth of a packed panel: the kc x nr B micro-panel stays in L1 while A streams.
   // kc also fixes the summation order (see the determinism note at the top): changing it
@@ -241,26 +257,30 @@ void pack_a(const S* a, std::size_t lda, Op op, std::size_t mb, std::size_t kb, 
 // (inline vector moves, no library call).
 // Op::t is a transpose: 4 x 4 blocks through vector shuffles for float (scalar otherwise),
 // reading 4 source rows at a time.
+// `panel_stride` is the distance between panels in dst (NR * kb when the call packs whole
+// panels; larger when it refreshes a few depth rows of panels that are deeper, see
+// PackedMatrix::repack_rows).
 template <class S, std::size_t NR>
-void pack_b(const S* b, std::size_t ldb, Op op, std::size_t kb, std::size_t nb, S* DEEPSIG_RESTRICT dst) noexcept {
+void pack_b(const S* b, std::size_t ldb, Op op, std::size_t kb, std::size_t nb, S* DEEPSIG_RESTRICT dst,
+            std::size_t panel_stride = 0) noexcept {
+  if (panel_stride == 0) panel_stride = NR * kb;
   const std::size_t full = nb / NR;  // panels without padding
   const std::size_t tail = nb - full * NR;
   if (op == Op::n) {
     for (std::size_t p = 0; p < kb; ++p) {
       const S* src = b + p * ldb;
-      for (std::size_t q = 0; q < full; ++q) std::memcpy(dst + q * NR * kb + p * NR, src + q * NR, NR * sizeof(S));
+      for (std::size_t q = 0; q < full; ++q) std::memcpy(dst + q * panel_stride + p * NR, src + q * NR, NR * sizeof(S));
       if (tail != 0) {
-        S* out = dst + full * NR * kb + p * NR;
+        S* out = dst + full * panel_stride + p * NR;
         for (std::size_t j = 0; j < tail; ++j) out[j] = src[full * NR + j];
         for (std::size_t j = tail; j < NR; ++j) out[j] = S(0);
       }
     }
     return;
   }
-  for (std::size_t q = 0; q <= full; ++q) {
-    const std::size_t cols = q < full ? NR : tail;
-    if (cols == 0) break;
-    S* panel = dst + q * NR * kb;
+  for (std::size_t q = 0; q * NR < nb; ++q) {
+    const std::size_t cols = (std::min)(NR, nb - q * NR);
+    S* panel = dst + q * panel_stride;
     std::size_t j = 0;
 #if DEEPSIG_GEMM_HAVE_SHUFFLE_
     if constexpr (std::is_same_v<S, float>) {
@@ -328,13 +348,14 @@ void kernel_loops(std::size_t kb, const S* DEEPSIG_RESTRICT ap, const S* DEEPSIG
 // single vector moves. `x - V{}` is the broadcast: exact for every x (x - (+0) == x, also
 // for -0 and NaN), so the compiler folds it into one broadcast; `V{} + x` is not exact
 // (-0 + +0 == +0) and cost one scalar add per broadcast.
-template <class S, std::size_t MR, std::size_t NR, std::size_t AL, std::size_t R, std::size_t NV>
-void kernel_vector(std::size_t kb, const S* DEEPSIG_RESTRICT ap, const S* DEEPSIG_RESTRICT bp, S* c, std::size_t ldc,
-                   std::size_t rows, std::size_t cols, S alpha, S beta, bool first) noexcept {
+template <class S, std::size_t MR, std::size_t NR, std::size_t AL, std::size_t R, std::size_t NV, AMode M>
+void kernel_vector(std::size_t kb, const S* DEEPSIG_RESTRICT ap, std::size_t lda, const S* DEEPSIG_RESTRICT bp, S* c,
+                   std::size_t ldc, std::size_t rows, std::size_t cols, S alpha, S beta, bool first) noexcept {
   typedef S V __attribute__((vector_size(kVectorBytes)));  // NOLINT(modernize-use-using)
   constexpr std::size_t L = kVectorBytes / sizeof(S);
   static_assert(R >= 1 && R <= MR && NV >= 1 && NV * L <= NR && NR % L == 0);
   static_assert(AL == 1 || AL == L);
+  static_assert(M == AMode::packed || AL == 1);
   V acc[R][NV];
   for (std::size_t i = 0; i < R; ++i)
     for (std::size_t j = 0; j < NV; ++j) acc[i][j] = V{};
@@ -343,7 +364,11 @@ void kernel_vector(std::size_t kb, const S* DEEPSIG_RESTRICT ap, const S* DEEPSI
     for (std::size_t j = 0; j < NV; ++j) std::memcpy(&b[j], bp + p * NR + j * L, sizeof(V));
     for (std::size_t i = 0; i < R; ++i) {
       V a;
-      if constexpr (AL == 1) {
+      if constexpr (M == AMode::rows) {
+        a = ap[i * lda + p] - V{};
+      } else if constexpr (M == AMode::cols) {
+        a = ap[p * lda + i] - V{};
+      } else if constexpr (AL == 1) {
         a = ap[p * MR + i] - V{};
       } else {
         std::memcpy(&a, ap + (p * MR + i) * AL, sizeof(V));
@@ -382,10 +407,11 @@ void kernel_vector(std::size_t kb, const S* DEEPSIG_RESTRICT ap, const S* DEEPSI
 
 // One micro-tile of C: rows x cols (<= MR x NR) from an A panel and a B panel of depth kb.
 // Picks the narrowest vector-kernel variant that covers the tile (half height / half width
-// at the borders); all variants give the same bits for the same element.
+// at the borders); all variants give the same bits for the same element. `mode` says where
+// A is (see AMode; the plain-loop kernel always reads packed panels).
 template <class S, bool Vector>
-void micro_tile(std::size_t kb, const S* ap, const S* bp, S* c, std::size_t ldc, std::size_t rows, std::size_t cols,
-                S alpha, S beta, bool first) noexcept {
+void micro_tile(std::size_t kb, const S* ap, std::size_t lda, AMode mode, const S* bp, S* c, std::size_t ldc,
+                std::size_t rows, std::size_t cols, S alpha, S beta, bool first) noexcept {
   using T = Tiles<S, Vector>;
   constexpr std::size_t MR = T::mr, NR = T::nr, AL = T::a_lanes;
   if constexpr (Vector) {
@@ -395,18 +421,34 @@ void micro_tile(std::size_t kb, const S* ap, const S* bp, S* c, std::size_t ldc,
     constexpr std::size_t NH = NV / 2 > 0 ? NV / 2 : 1;
     const bool short_rows = MH < MR && rows <= MH;
     const bool narrow = NH < NV && cols <= NH * T::lanes;
+    auto run = [&]<std::size_t R, std::size_t W>() {
+      if constexpr (AL == 1) {
+        if (mode == AMode::rows) {
+          kernel_vector<S, MR, NR, AL, R, W, AMode::rows>(kb, ap, lda, bp, c, ldc, rows, cols, alpha, beta, first);
+          return;
+        }
+        if (mode == AMode::cols) {
+          kernel_vector<S, MR, NR, AL, R, W, AMode::cols>(kb, ap, lda, bp, c, ldc, rows, cols, alpha, beta, first);
+          return;
+        }
+      }
+      kernel_vector<S, MR, NR, AL, R, W, AMode::packed>(kb, ap, lda, bp, c, ldc, rows, cols, alpha, beta, first);
+    };
     if (!short_rows && !narrow)
-      kernel_vector<S, MR, NR, AL, MR, NV>(kb, ap, bp, c, ldc, rows, cols, alpha, beta, first);
+      run.template operator()<MR, NV>();
     else if (!narrow)
-      kernel_vector<S, MR, NR, AL, MH, NV>(kb, ap, bp, c, ldc, rows, cols, alpha, beta, first);
+      run.template operator()<MH, NV>();
     else if (!short_rows)
-      kernel_vector<S, MR, NR, AL, MR, NH>(kb, ap, bp, c, ldc, rows, cols, alpha, beta, first);
+      run.template operator()<MR, NH>();
     else
-      kernel_vector<S, MR, NR, AL, MH, NH>(kb, ap, bp, c, ldc, rows, cols, alpha, beta, first);
+      run.template operator()<MH, NH>();
 #else
     static_assert(!Vector, "the vector kernel needs GCC-style vector extensions");
 #endif
   } else {
+    DEEPSIG_ASSERT(mode == AMode::packed);
+    (void)lda;
+    (void)mode;
     kernel_loops<S, MR, NR>(kb, ap, bp, c, ldc, rows, cols, alpha, beta, first);
   }
 }
@@ -454,8 +496,10 @@ void run_single(const S* a, std::size_t lda, Op ta, const BSource<S>& src, S* c,
     return;
   }
   const bool prepacked = src.packed != nullptr;
+  const bool direct = kDirectA<S, Vector> && direct_a_stride_ok<S>(lda);
   const std::size_t kcap = (std::min)(k, T::kc);
-  const std::size_t a_elems = round_up<S>((std::min)(m, T::mc), MR) * kcap * AL;
+  // Packed A: the whole mc-row block, or with direct A only the edge tile.
+  const std::size_t a_elems = (direct ? MR : round_up<S>((std::min)(m, T::mc), MR)) * kcap * AL;
   const std::size_t b_elems = prepacked ? 0 : round_up<S>((std::min)(n, T::nc), NR) * kcap;
   const std::size_t bytes = (a_elems + b_elems) * sizeof(S);
   // Not value-initialised: packing writes every element the kernels read.
@@ -481,15 +525,25 @@ void run_single(const S* a, std::size_t lda, Op ta, const BSource<S>& src, S* c,
         pack_b<S, NR>(b_at(pc, jc), src.ldb, src.op, kb, nb, pb);
       for (std::size_t ic = 0; ic < m; ic += T::mc) {
         const std::size_t mb = (std::min)(T::mc, m - ic);
-        pack_a<S, MR, AL>(a_at(ic, pc), lda, ta, mb, kb, pa);
+        const std::size_t full_rows = mb / MR * MR;  // rows in whole MR-row tiles
+        if (!direct)
+          pack_a<S, MR, AL>(a_at(ic, pc), lda, ta, mb, kb, pa);
+        else if (full_rows < mb)
+          pack_a<S, MR, AL>(a_at(ic + full_rows, pc), lda, ta, mb - full_rows, kb, pa);  // the edge tile
         for (std::size_t jr = 0; jr < nb; jr += NR) {
           const std::size_t cols = (std::min)(NR, nb - jr);
           const S* bpanel = bblock + (jr / NR) * NR * kb;
           for (std::size_t ir = 0; ir < mb; ir += MR) {
             const std::size_t rows = (std::min)(MR, mb - ir);
             S* ctile = c + (ic + ir) * ldc + jc + jr;
-            const S* apanel = pa + (ir / MR) * MR * AL * kb;
-            micro_tile<S, Vector>(kb, apanel, bpanel, ctile, ldc, rows, cols, alpha, beta, first);
+            if (direct && ir < full_rows) {
+              micro_tile<S, Vector>(kb, a_at(ic + ir, pc), lda, ta == Op::n ? AMode::rows : AMode::cols, bpanel,
+                                    ctile, ldc, rows, cols, alpha, beta, first);
+            } else {
+              const S* apanel = direct ? pa : pa + (ir / MR) * MR * AL * kb;
+              micro_tile<S, Vector>(kb, apanel, 0, AMode::packed, bpanel, ctile, ldc, rows, cols, alpha, beta,
+                                    first);
+            }
           }
         }
       }
@@ -650,11 +704,48 @@ void PackedMatrix<S>::pack_impl(MatrixView<const S> b, bool transposed) {
   using T = detail::gemm::Tiles<S, detail::gemm::kUseVectorKernel<S>>;
   rows_ = transposed ? b.cols() : b.rows();
   cols_ = transposed ? b.rows() : b.cols();
+  transposed_ = transposed;
   const std::size_t elems = detail::gemm::round_up<S>(cols_, T::nr) * rows_;
   if (panels_.size() < elems) panels_.resize(elems);
   if (elems != 0)
     detail::gemm::pack_all<S>(b.data(), b.stride(), transposed ? detail::gemm::Op::t : detail::gemm::Op::n, rows_,
                               cols_, panels_.data());
+}
+
+template <class S>
+constexpr std::size_t PackedMatrix<S>::panel_width() noexcept {
+  return detail::gemm::Tiles<S, detail::gemm::kUseVectorKernel<S>>::nr;
+}
+
+template <class S>
+void PackedMatrix<S>::repack_rows(MatrixView<const std::type_identity_t<S>> b, std::size_t first, std::size_t count) {
+  using T = detail::gemm::Tiles<S, detail::gemm::kUseVectorKernel<S>>;
+  constexpr std::size_t NR = T::nr;
+  DEEPSIG_ASSERT(b.rows() == (transposed_ ? cols_ : rows_) && b.cols() == (transposed_ ? rows_ : cols_));
+  DEEPSIG_ASSERT(first + count <= b.rows());
+  if (count == 0 || b.cols() == 0) return;
+  const std::size_t width = detail::gemm::round_up<S>(cols_, NR);
+  if (transposed_) {
+    // Rows of b are columns of op(B): whole panels, so `first` must start one.
+    DEEPSIG_ASSERT(first % NR == 0);
+    DEEPSIG_ASSERT(count % NR == 0 || first + count == b.rows());
+    const std::size_t depth = rows_;
+    for (std::size_t pc = 0; pc < depth; pc += T::kc) {
+      const std::size_t kb = (std::min)(T::kc, depth - pc);
+      detail::gemm::pack_b<S, NR>(b.data() + first * b.stride() + pc, b.stride(), detail::gemm::Op::t, kb, count,
+                                  panels_.data() + pc * width + first * kb);
+    }
+    return;
+  }
+  // Rows of b are depth rows of op(B): a few rows of every panel of their depth block.
+  for (std::size_t p = first; p < first + count;) {
+    const std::size_t pc = p / T::kc * T::kc;
+    const std::size_t kb = (std::min)(T::kc, rows_ - pc);
+    const std::size_t len = (std::min)(first + count, pc + kb) - p;
+    detail::gemm::pack_b<S, NR>(b.data() + p * b.stride(), b.stride(), detail::gemm::Op::n, len, cols_,
+                                panels_.data() + pc * width + (p - pc) * NR, NR * kb);
+    p += len;
+  }
 }
 
 namespace detail::gemm {
