@@ -6,7 +6,7 @@
 //     for each depth block pc of k, kc deep
 //       pack op(B)[pc, jc] into nr-wide micro-panels  (k-major, zero-padded)
 //       for each row block ic of C, mc tall           (A block kept in L2)
-//         pack op(A)[ic, pc] into mr-tall micro-panels
+//         pack op(A)[ic, pc] into mr-tall micro-panels (with AVX: only the edge tile, see AMode)
 //         for each nr x mr micro-tile: micro-kernel    (accumulators in registers)
 //
 // Packing turns all three forms (nn, tn, nt) into the same unit-stride kernel input, so
@@ -130,8 +130,9 @@ struct Tiles {
   // Copies of each A element in a packed A panel (lanes when pre-broadcast, see above).
   static constexpr std::size_t a_lanes = Vector && kPreBroadcastA ? lanes : 1;
   // Register tile: mr rows x nr columns of accumulators. Two vectors per row; as many rows
-  // as the register file holds (32 registers with AVX-512, 16 otherwise: 6 x 2
-  // accumulators + 2 B vectors + 2 temporaries), measured on Zen 5. At SSE2, in one run of
+  // as the register file holds (16 registers without AVX-512: 6 x 2 accumulators + 2 B
+  // vectors + 2 temporaries; 32 with it: 10 x 2 + 2 + 1, and 10 rows divide the RBM shapes
+  // m = 100 and 750 exactly, where 8 left a 4-row edge tile), measured on Zen 5. At SSE2, in one run of
   // bench_gemm: 6 x 8 with pre-broadcast A 1.1-1.35x faster than 4 x 8 without it (the
   // tile used before), 6 x 8 without pre-broadcast and 4 x 8 with it in between.
   static constexpr std::size_t mr = Vector ? (kVectorBytes == 64 ? 10 : 6) : 6;
