@@ -270,7 +270,8 @@ TEST(BvhRead, MalformedFilesGiveExactMessages) {
       {"inf_value.bvh", "inf_value.bvh:25:8: error: frame 2: value '-inf' for channel Hips.Zposition is not finite"},
       {"out_of_range_value.bvh",
        "out_of_range_value.bvh:25:8: error: frame 2: value '1e999' for channel Hips.Zposition is out of range"},
-      {"extra_values.bvh", "extra_values.bvh:25:36: error: found '6' after the last of 2 frames (12 values each)"},
+      {"extra_values.bvh",
+       "extra_values.bvh:24:26: error: frame 1 has more values than the 12 channels of the hierarchy: '7' is value 13"},
   };
   const fs::path dir = fs::path(DEEPSIG_TEST_DATA_DIR) / "bad";
   for (const BadFile& c : cases) {
@@ -321,6 +322,13 @@ TEST(BvhRead, MoreMalformedInputs) {
        "x.bvh:26:1: error: file ends after 1 of 2 frames"},
       {replace_all(s, "\n0.5 10 -0.25 1.5 -2 3e-2 1 2 3 4 5 6\n", "\n"),
        "x.bvh:22:9: error: frame count 2 is larger than the file can hold"},
+      // A short or long frame line before the end is reported at that line, not at the end.
+      {replace_all(s, "0 10 0 0 0 0 1 2 3 4 5 6\n", "0 10 0 0 0 0 1 2 3 4 5\n"),
+       "x.bvh:24:23: error: frame 1 has 11 values, the hierarchy has 12 channels"},
+      {replace_all(s, "0 10 0 0 0 0 1 2 3 4 5 6\n", "0 10 0 0 0 0 1 2 3 4 5\r\n\r\n"),
+       "x.bvh:24:23: error: frame 1 has 11 values, the hierarchy has 12 channels"},
+      {replace_all(s, "-2 3e-2 1 2 3 4 5 6\n", "-2 3e-2 1 2 3 4 5 6 7 8\n"),
+       "x.bvh:25:38: error: frame 2 has more values than the 12 channels of the hierarchy: '7' is value 13"},
   };
   for (const auto& [text, message] : cases) EXPECT_STREQ(parse_message(text, "x.bvh").c_str(), message);
 }

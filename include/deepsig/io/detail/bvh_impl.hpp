@@ -391,6 +391,45 @@ inline double bvh_slow_value(const TextCursor& cur, const RawSkeleton& raw, cons
   return value;
 }
 
+/// Error path of the frame values: throws at the first frame line (from `start`, one frame per
+/// non-blank line) whose number of values is not `channels`, unless that line is the last one
+/// of the file and short (a truncated file: the caller reports how many frames it holds).
+/// Returns when every line is complete, so the caller's own message applies.
+inline void bvh_check_frame_lines(const TextCursor& cur, std::string_view text, std::size_t start,
+                                                   std::size_t channels) {
+  std::size_t pos = start, frame = 0;
+  while (pos < text.size()) {
+    std::size_t eol = text.find('\n', pos);
+    if (eol == std::string_view::npos) eol = text.size();
+    std::size_t count = 0, extra = 0, last_end = pos;
+    for (std::size_t q = pos; q < eol;) {
+      while (q < eol && bvh_is_space(text[q])) ++q;
+      if (q == eol) break;
+      if (count == channels) extra = q;
+      ++count;
+      while (q < eol && !bvh_is_space(text[q])) ++q;
+      last_end = q;
+    }
+    if (count != 0) {
+      ++frame;
+      if (count > channels) {
+        std::size_t e = extra;
+        while (e < eol && !bvh_is_space(text[e])) ++e;
+        cur.fail_at(extra, "frame " + std::to_string(frame) + " has more values than the " + std::to_string(channels) +
+                               " channels of the hierarchy: " + quote_token(text.substr(extra, e - extra)) +
+                               " is value " + std::to_string(channels + 1));
+      }
+      if (count < channels) {
+        const bool last = text.find_first_not_of(" \t\r\n\f\v", eol) == std::string_view::npos;
+        if (last) return;  // truncated file
+        cur.fail_at(last_end, "frame " + std::to_string(frame) + " has " + std::to_string(count) + " values, the " +
+                                  "hierarchy has " + std::to_string(channels) + " channels");
+      }
+    }
+    pos = eol + 1;
+  }
+}
+
 /// Parses `MOTION` (already consumed) to the end of the text: frame count, frame time, then
 /// exactly frames x channels numbers and nothing but whitespace after them.
 inline Motion bvh_parse_motion(TextCursor& cur, const RawSkeleton& raw) {
@@ -419,15 +458,18 @@ inline Motion bvh_parse_motion(TextCursor& cur, const RawSkeleton& raw) {
   std::vector<double> values(total);
 
   // Values are counted across any whitespace rather than line by line: the layout of lines is
-  // not information the format needs, and this keeps the loop to a skip, a convert and a
-  // store. The price is that a short line shows up at the end of the file ("file ends after
-  // ...") instead of at that line; the count there is still exact.
+  // not information the format needs (a file that wraps frames over lines still reads), and
+  // this keeps the loop to a skip, a convert and a store. Only when the count comes out wrong
+  // does bvh_check_frame_lines look at the lines, to point at the first frame line with too
+  // few or too many values instead of at the end of the file.
+  const std::size_t data_start = cur.pos();
   const char* p = text.data() + cur.pos();
   const char* const end = text.data() + text.size();
   double* out = values.data();
   for (std::size_t i = 0; i < total; ++i) {
     while (p != end && bvh_is_space(*p)) ++p;
     if (p == end) {
+      bvh_check_frame_lines(cur, text, data_start, channels);
       cur.fail_at(text.size(), "file ends after " + std::to_string(i / channels) + " of " +
                                    std::to_string(frames) + " frames");
     }
@@ -440,6 +482,7 @@ inline Motion bvh_parse_motion(TextCursor& cur, const RawSkeleton& raw) {
     const char* q = p;
     while (q != end && !bvh_is_space(*q)) ++q;
     const std::string_view tok(p, static_cast<std::size_t>(q - p));
+    bvh_check_frame_lines(cur, text, data_start, channels);
     cur.fail_at(cur.offset_of(tok), "found " + quote_token(tok) + " after the last of " + std::to_string(frames) +
                                         " frames (" + std::to_string(channels) + " values each)");
   }
