@@ -327,10 +327,30 @@ TEST(BvhRead, MoreMalformedInputs) {
        "x.bvh:24:23: error: frame 1 has 11 values, the hierarchy has 12 channels"},
       {replace_all(s, "0 10 0 0 0 0 1 2 3 4 5 6\n", "0 10 0 0 0 0 1 2 3 4 5\r\n\r\n"),
        "x.bvh:24:23: error: frame 1 has 11 values, the hierarchy has 12 channels"},
+      // One value too many on the first line and one too few on the second: the total is
+      // right, but every channel after the first frame would be shifted.
+      {replace_all(replace_all(s, "0 10 0 0 0 0 1 2 3 4 5 6\n", "0 10 0 0 0 0 1 2 3 4 5 6 7\n"), " 4 5 6\n", " 4 5\n"),
+       "x.bvh:24:26: error: frame 1 has more values than the 12 channels of the hierarchy: '7' is value 13"},
       {replace_all(s, "-2 3e-2 1 2 3 4 5 6\n", "-2 3e-2 1 2 3 4 5 6 7 8\n"),
        "x.bvh:25:38: error: frame 2 has more values than the 12 channels of the hierarchy: '7' is value 13"},
   };
   for (const auto& [text, message] : cases) EXPECT_STREQ(parse_message(text, "x.bvh").c_str(), message);
+}
+
+// A frame may be wrapped over several lines, and lines may end in CR only: the values read the
+// same as from the one-line-per-frame original.
+TEST(BvhRead, WrappedFramesAndBareCarriageReturns) {
+  const std::string s(kSmall);
+  const Clip want = deepsig::parse_bvh(kSmall, "small.bvh");
+  const std::string wrapped = replace_all(replace_all(s, "0 1 2 3 4 5 6\n", "0\n1 2 3\n4 5 6\n"), "-2 3e-2", "-2\t\n  3e-2");
+  const std::string bare_cr = replace_all(s, "\n", "\r");
+  for (const std::string* text : {&wrapped, &bare_cr}) {
+    const Clip got = deepsig::parse_bvh(*text, "x.bvh");
+    ASSERT_EQ(got.motion.frames(), 2u);
+    for (std::size_t f = 0; f < 2; ++f) {
+      for (std::size_t c = 0; c < 12; ++c) EXPECT_EQ(got.motion.frame(f)[c], want.motion.frame(f)[c]) << f << "," << c;
+    }
+  }
 }
 
 TEST(BvhRead, DeepNestingDoesNotRecurse) {

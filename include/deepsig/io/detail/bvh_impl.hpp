@@ -457,25 +457,36 @@ inline Motion bvh_parse_motion(TextCursor& cur, const RawSkeleton& raw) {
   const std::size_t total = static_cast<std::size_t>(frames) * channels;
   std::vector<double> values(total);
 
-  // Values are counted across any whitespace rather than line by line: the layout of lines is
-  // not information the format needs (a file that wraps frames over lines still reads), and
-  // this keeps the loop to a skip, a convert and a store. Only when the count comes out wrong
-  // does bvh_check_frame_lines look at the lines, to point at the first frame line with too
-  // few or too many values instead of at the end of the file.
+  // Within a frame, values are separated by any whitespace (a file that wraps a frame over
+  // lines still reads), which keeps the inner loop to a skip, a convert and a store. Each
+  // frame's last value must end its line, though: a frame that ends in the middle of a line
+  // means the lines hold another number of values than the hierarchy's channels (a value too
+  // many here and one too few there would otherwise shift every later channel silently). On
+  // any count error, bvh_check_frame_lines points at the first line with too few or too many
+  // values.
   const std::size_t data_start = cur.pos();
   const char* p = text.data() + cur.pos();
   const char* const end = text.data() + text.size();
   double* out = values.data();
-  for (std::size_t i = 0; i < total; ++i) {
-    while (p != end && bvh_is_space(*p)) ++p;
-    if (p == end) {
-      bvh_check_frame_lines(cur, text, data_start, channels);
-      cur.fail_at(text.size(), "file ends after " + std::to_string(i / channels) + " of " +
-                                   std::to_string(frames) + " frames");
+  for (std::size_t f = 0, i = 0; f < frames; ++f) {
+    for (std::size_t c = 0; c < channels; ++c, ++i) {
+      while (p != end && bvh_is_space(*p)) ++p;
+      if (p == end) {
+        bvh_check_frame_lines(cur, text, data_start, channels);
+        cur.fail_at(text.size(), "file ends after " + std::to_string(f) + " of " + std::to_string(frames) +
+                                     " frames");
+      }
+      const char* next = bvh_parse_decimal_fast(p, end, out[i]);
+      if (next == nullptr) out[i] = bvh_slow_value(cur, raw, p, end, i, channels, next);
+      p = next;
     }
-    const char* next = bvh_parse_decimal_fast(p, end, out[i]);
-    if (next == nullptr) out[i] = bvh_slow_value(cur, raw, p, end, i, channels, next);
-    p = next;
+    while (p != end && (*p == ' ' || *p == '\t' || *p == '\f' || *p == '\v')) ++p;
+    if (p != end && *p != '\n' && *p != '\r') {
+      bvh_check_frame_lines(cur, text, data_start, channels);
+      cur.fail_at(static_cast<std::size_t>(p - text.data()),
+                  "frame " + std::to_string(f + 1) + " ends in the middle of a line (" + std::to_string(channels) +
+                      " values per frame)");
+    }
   }
   while (p != end && bvh_is_space(*p)) ++p;
   if (p != end) {
