@@ -6,6 +6,8 @@
 // every layer is a matrix-vector product), and, when Eigen is available, the same mean-field forward pass with
 // Eigen products on the same weights (standardize, 4 layers of sigmoid(x W + b), threshold).
 // Weights are random (N(0, 0.05^2)): encoding cost does not depend on the values.
+// BM_TrainPaperEncoder times training the same configuration once (about 0.5-3 minutes per
+// thread count depending on the flags; filter it out with --benchmark_filter=Encode).
 #include <deepsig/learn/encoder.hpp>
 #include <deepsig/motion/cmu_layout.hpp>
 
@@ -83,6 +85,25 @@ BENCHMARK(BM_EncodeBatch)
     ->Args({kSegments, 1})
     ->ArgNames({"segments", "reuse_workspace"})
     ->Unit(benchmark::kMillisecond);
+
+// Training the whole paper configuration once: 5 channels x 4 layers x 50 epochs of greedy
+// CD-1 on the 16,045 segments (the first layers see 350, 350, 200, 200 and 750 inputs), with the
+// defaults of EncoderTrainOptions; Arg = channels trained in parallel. One iteration; Time is
+// the whole train() call, counter epochs = RBM epochs run.
+void BM_TrainPaperEncoder(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const Encoder::ChannelInputs data = f.views();
+  for (auto _ : state) {
+    Encoder e;
+    deepsig::EncoderTrainOptions opt;
+    opt.threads = static_cast<unsigned>(state.range(0));
+    const auto report = e.train(data, opt);
+    state.counters["epochs"] = static_cast<double>(report.epochs.size());
+    benchmark::DoNotOptimize(e);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kSegments));
+}
+BENCHMARK(BM_TrainPaperEncoder)->Arg(1)->Arg(2)->ArgName("threads")->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 
 void BM_EncodeOneByOne(benchmark::State& state) {
   const Fixture& f = fixture();
