@@ -6,8 +6,8 @@
 // every layer is a matrix-vector product), and, when Eigen is available, the same mean-field forward pass with
 // Eigen products on the same weights (standardize, 4 layers of sigmoid(x W + b), threshold).
 // Weights are random (N(0, 0.05^2)): encoding cost does not depend on the values.
-// BM_TrainPaperEncoder times training the same configuration once (about 0.5-3 minutes per
-// thread count depending on the flags; filter it out with --benchmark_filter=Encode).
+// BM_TrainPaperEncoder times training the same configuration once (20 s to 2.5 minutes per
+// thread count depending on the flags, docs/benchmarks.md; filter it out with --benchmark_filter=Encode).
 #include <deepsig/learn/encoder.hpp>
 #include <deepsig/motion/cmu_layout.hpp>
 

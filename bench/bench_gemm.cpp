@@ -120,4 +120,32 @@ const int kRegistered = register_all();
 
 }  // namespace
 
+#if defined(__GNUC__)
+// The machine's multiply-add peak for the vector width the flags allow, as the yardstick for
+// the products above: 12 independent accumulator chains (more than FMA latency x pipes on
+// current x86 cores), no loads. GFLOPS counts a multiply-add as 2. Contracted to FMA where
+// the ISA has it (GCC and Clang contract by default in GNU mode, which CMake uses).
+void BM_MultiplyAddPeak(benchmark::State& state) {
+  constexpr std::size_t kBytes = deepsig::detail::gemm::kVectorBytes;
+  typedef float V __attribute__((vector_size(kBytes)));  // NOLINT(modernize-use-using)
+  constexpr int kChains = 12;
+  constexpr std::int64_t kSteps = 1 << 16;
+  V acc[kChains];
+  for (int i = 0; i < kChains; ++i) acc[i] = V{} + static_cast<float>(i);
+  V x = V{} + 0.999999f, y = V{} + 1e-7f;
+  benchmark::DoNotOptimize(x);
+  benchmark::DoNotOptimize(y);
+  for (auto _ : state) {
+    for (std::int64_t s = 0; s < kSteps; ++s) {
+#pragma GCC unroll 12
+      for (int i = 0; i < kChains; ++i) acc[i] = acc[i] * x + y;
+    }
+    benchmark::DoNotOptimize(acc);
+  }
+  const double flops = 2.0 * static_cast<double>(kBytes / sizeof(float)) * kChains * static_cast<double>(kSteps);
+  state.counters["GFLOPS"] = benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_MultiplyAddPeak);
+#endif
+
 BENCHMARK_MAIN();

@@ -36,15 +36,24 @@ const deepsig::Matrix<float>& data() {
   return d;
 }
 
+// The model and options both deepsig benchmarks train: a fresh 750 x 200 Gaussian RBM,
+// batch 100, `epochs` per train() call, state.range(0) GEMM threads.
+struct EpochSetup {
+  deepsig::Rng rng{2};
+  deepsig::GaussianRbm rbm{kVisible, kHidden};
+  deepsig::RbmTrainOptions opt;
+  EpochSetup(const benchmark::State& state, std::uint32_t epochs) {
+    rbm.initialize(rng, 0.01f);
+    opt.epochs = epochs;
+    opt.batch_size = 100;
+    opt.threads = static_cast<unsigned>(state.range(0));
+  }
+};
+
 void BM_CdEpoch_deepsig(benchmark::State& state) {
   const auto& d = data();
-  deepsig::Rng rng(2);
-  deepsig::GaussianRbm rbm(kVisible, kHidden);
-  rbm.initialize(rng, 0.01f);
-  deepsig::RbmTrainOptions opt;
-  opt.epochs = 1;
-  opt.batch_size = 100;
-  opt.threads = static_cast<unsigned>(state.range(0));
+  EpochSetup s(state, 1);
+  auto& [rng, rbm, opt] = s;
   for (auto _ : state) {
     auto stats = rbm.train(d, opt, rng);
     benchmark::DoNotOptimize(stats);
@@ -62,13 +71,8 @@ BENCHMARK(BM_CdEpoch_deepsig)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmar
 // over epochs 2-5 of each call; Time is per call (5 epochs plus setup).
 void BM_CdEpochInTraining_deepsig(benchmark::State& state) {
   const auto& d = data();
-  deepsig::Rng rng(2);
-  deepsig::GaussianRbm rbm(kVisible, kHidden);
-  rbm.initialize(rng, 0.01f);
-  deepsig::RbmTrainOptions opt;
-  opt.epochs = 5;
-  opt.batch_size = 100;
-  opt.threads = static_cast<unsigned>(state.range(0));
+  EpochSetup s(state, 5);
+  auto& [rng, rbm, opt] = s;
   double epoch_seconds = 0.0;
   for (auto _ : state) {
     const auto stats = rbm.train(d, opt, rng);

@@ -331,6 +331,9 @@ TEST(BvhRead, MoreMalformedInputs) {
       // right, but every channel after the first frame would be shifted.
       {replace_all(replace_all(s, "0 10 0 0 0 0 1 2 3 4 5 6\n", "0 10 0 0 0 0 1 2 3 4 5 6 7\n"), " 4 5 6\n", " 4 5\n"),
        "x.bvh:24:26: error: frame 1 has more values than the 12 channels of the hierarchy: '7' is value 13"},
+      // The same with CR-only line ends: the lines are still told apart.
+      {replace_all(replace_all(s, "0 10 0 0 0 0 1 2 3 4 5 6\n", "0 10 0 0 0 0 1 2 3 4 5\n"), "\n", "\r"),
+       "x.bvh:24:23: error: frame 1 has 11 values, the hierarchy has 12 channels"},
       {replace_all(s, "-2 3e-2 1 2 3 4 5 6\n", "-2 3e-2 1 2 3 4 5 6 7 8\n"),
        "x.bvh:25:38: error: frame 2 has more values than the 12 channels of the hierarchy: '7' is value 13"},
   };

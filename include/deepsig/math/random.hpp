@@ -171,12 +171,12 @@ class Rng {
 };
 
 /// Sixteen interleaved xoshiro128+ generators (32-bit state words; Blackman and Vigna 2018,
-/// the variant they recommend for floating-point output), seeded from an Rng. `fill` produces long
-/// runs of uniform floats with 32-bit integer arithmetic only, written lane by lane so that
-/// compilers vectorize it (4 lanes at SSE2, 16 with AVX-512): measured 2.8x (SSE2) and 5x
-/// (AVX-512) the rate of calling Rng::uniform_float in a loop (0.31 and 0.24 ns per value). Portable and deterministic like Rng: the same Rng state gives the
-/// same floats on every platform. Used for the Bernoulli sampling of RBM hidden states (20,000
-/// draws per mini-batch in the paper's largest layer).
+/// the variant they recommend for floating-point output), seeded from an Rng. `fill` produces
+/// long runs of uniform floats with 32-bit integer arithmetic only, written lane by lane so that
+/// compilers vectorize it (4 lanes at SSE2, 16 with AVX-512); bench/bench_random.cpp compares
+/// it with Rng::uniform_float in a loop (docs/benchmarks.md). Portable and deterministic like
+/// Rng: the same Rng state gives the same floats on every platform. Used for the Bernoulli
+/// sampling of RBM hidden states (20,000 draws per mini-batch in the paper's largest layer).
 class LaneRng {
  public:
   static constexpr std::size_t kLanes = 16;

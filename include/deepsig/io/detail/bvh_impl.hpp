@@ -392,41 +392,38 @@ inline double bvh_slow_value(const TextCursor& cur, const RawSkeleton& raw, cons
 }
 
 /// Error path of the frame values: throws at the first frame line (from `start`, one frame per
-/// non-blank line) whose number of values is not `channels`, unless that line is the last one
-/// of the file and short (a truncated file: the caller reports how many frames it holds).
-/// Returns when every line is complete, so the caller's own message applies.
+/// non-blank line; lines end at LF, CR or CRLF as in the reading loop) whose number of values
+/// is not `channels`, unless that line is the last one of the file and short (a truncated
+/// file: the caller reports how many frames it holds). Returns when every line is complete, so
+/// the caller's own message applies.
 inline void bvh_check_frame_lines(const TextCursor& cur, std::string_view text, std::size_t start,
-                                                   std::size_t channels) {
-  std::size_t pos = start, frame = 0;
-  while (pos < text.size()) {
-    std::size_t eol = text.find('\n', pos);
-    if (eol == std::string_view::npos) eol = text.size();
-    std::size_t count = 0, extra = 0, last_end = pos;
+                                  std::size_t channels) {
+  std::size_t frame = 0;
+  for (std::size_t pos = start; pos < text.size();) {
+    std::size_t eol = pos;
+    while (eol < text.size() && !TextCursor::is_eol(text[eol])) ++eol;
+    std::size_t count = 0, extra = 0, extra_end = 0, last_end = pos;
     for (std::size_t q = pos; q < eol;) {
-      while (q < eol && bvh_is_space(text[q])) ++q;
+      while (q < eol && TextCursor::is_blank(text[q])) ++q;
       if (q == eol) break;
-      if (count == channels) extra = q;
-      ++count;
-      while (q < eol && !bvh_is_space(text[q])) ++q;
+      const std::size_t token = q;
+      while (q < eol && !TextCursor::is_blank(text[q])) ++q;
+      if (count++ == channels) extra = token, extra_end = q;
       last_end = q;
     }
-    if (count != 0) {
-      ++frame;
-      if (count > channels) {
-        std::size_t e = extra;
-        while (e < eol && !bvh_is_space(text[e])) ++e;
-        cur.fail_at(extra, "frame " + std::to_string(frame) + " has more values than the " + std::to_string(channels) +
-                               " channels of the hierarchy: " + quote_token(text.substr(extra, e - extra)) +
-                               " is value " + std::to_string(channels + 1));
-      }
-      if (count < channels) {
-        const bool last = text.find_first_not_of(" \t\r\n\f\v", eol) == std::string_view::npos;
-        if (last) return;  // truncated file
-        cur.fail_at(last_end, "frame " + std::to_string(frame) + " has " + std::to_string(count) + " values, the " +
-                                  "hierarchy has " + std::to_string(channels) + " channels");
-      }
-    }
     pos = eol + 1;
+    if (count == 0) continue;
+    ++frame;
+    if (count == channels) continue;
+    if (count > channels) {
+      cur.fail_at(extra, "frame " + std::to_string(frame) + " has more values than the " + std::to_string(channels) +
+                             " channels of the hierarchy: " + quote_token(text.substr(extra, extra_end - extra)) +
+                             " is value " + std::to_string(channels + 1));
+    }
+    const bool last = std::all_of(text.begin() + static_cast<std::ptrdiff_t>(eol), text.end(), bvh_is_space);
+    if (last) return;  // a truncated file
+    cur.fail_at(last_end, "frame " + std::to_string(frame) + " has " + std::to_string(count) + " values, the " +
+                              "hierarchy has " + std::to_string(channels) + " channels");
   }
 }
 
@@ -480,8 +477,8 @@ inline Motion bvh_parse_motion(TextCursor& cur, const RawSkeleton& raw) {
       if (next == nullptr) out[i] = bvh_slow_value(cur, raw, p, end, i, channels, next);
       p = next;
     }
-    while (p != end && (*p == ' ' || *p == '\t' || *p == '\f' || *p == '\v')) ++p;
-    if (p != end && *p != '\n' && *p != '\r') {
+    while (p != end && TextCursor::is_blank(*p)) ++p;
+    if (p != end && !TextCursor::is_eol(*p)) {
       bvh_check_frame_lines(cur, text, data_start, channels);
       cur.fail_at(static_cast<std::size_t>(p - text.data()),
                   "frame " + std::to_string(f + 1) + " ends in the middle of a line (" + std::to_string(channels) +

@@ -61,8 +61,7 @@ double enumerate_log_sum(std::size_t n, std::size_t m, std::span<const float> c,
 
 // dst.row(r) = src.row(rows[r]). The rows of a shuffled epoch are scattered over a data set
 // larger than the caches, so each copy waits for memory; prefetching the rows a few copies
-// ahead keeps several rows in flight instead of one (measured: the gather of a 100 x 750 batch
-// from 48 MB of data took about 4% of a CD-1 epoch without it).
+// ahead keeps several rows in flight instead of one.
 inline void gather_rows(MatrixView<const float> src, std::span<const std::uint32_t> rows, MatrixView<float> dst) {
   constexpr std::size_t kAhead = 4;
   constexpr std::size_t kLine = 64 / sizeof(float);
@@ -218,8 +217,7 @@ double Rbm<V>::reconstruction_error(MatrixView<const float> data, unsigned threa
 template <VisibleUnits V>
 double Rbm<V>::cd_gradient(MatrixView<const float> batch, std::uint32_t k, Rng& rng, RbmWorkspace& work,
                            RbmGradient& grad, unsigned threads) const {
-  DEEPSIG_ASSERT(grad.weights.rows() == visible() && grad.weights.cols() == hidden());
-  DEEPSIG_ASSERT(batch.rows() > 0);
+  DEEPSIG_ASSERT(batch.rows() > 0);  // cd_step checks the shapes
   const float inv_n = 1.0f / static_cast<float>(batch.rows());
   const double err = detail::cd_step(*this, batch, k, rng, work, std::span<float>(grad.visible_bias),
                                      std::span<float>(grad.hidden_bias),
@@ -357,10 +355,9 @@ std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTra
   const std::size_t batch = (std::min)(static_cast<std::size_t>(options.batch_size), n);
   RbmWorkspace work;
   work.resize(batch, nv, nh);
-  // grad holds only the bias sums here: the weight statistics go straight into inc.
-  RbmGradient grad, inc;
-  grad.visible_bias.assign(nv, 0.0f);
-  grad.hidden_bias.assign(nh, 0.0f);
+  // Batch sums of the bias statistics; the weight statistics go straight into inc.
+  std::vector<float> visible_sum(nv), hidden_sum(nh);
+  RbmGradient inc;
   inc.resize(nv, nh);
   detail::CdPackedWeights packed;  // kept current by the update pass below
   packed.w.pack(weights_.view());
@@ -384,7 +381,7 @@ std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTra
       // the decay term and W += inc follow in one pass. Biases are not decayed.
       const float step_rate = rate / static_cast<float>(rows);
       const double batch_err = detail::cd_step(
-          *this, v0, options.cd_k, rng, work, std::span<float>(grad.visible_bias), std::span<float>(grad.hidden_bias),
+          *this, v0, options.cd_k, rng, work, std::span<float>(visible_sum), std::span<float>(hidden_sum),
           detail::CdWeightTarget{inc.weights.view(), step_rate, momentum}, options.threads, &packed);
       if (!std::isfinite(batch_err)) {
         throw training_error(where + " diverged in epoch " + std::to_string(epoch + 1) +
@@ -408,11 +405,11 @@ std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTra
         packed.wt.repack_rows(weights_.view(), first, count);
       }
       for (std::size_t i = 0; i < nv; ++i) {
-        inc.visible_bias[i] = momentum * inc.visible_bias[i] + step_rate * grad.visible_bias[i];
+        inc.visible_bias[i] = momentum * inc.visible_bias[i] + step_rate * visible_sum[i];
         visible_bias_[i] += inc.visible_bias[i];
       }
       for (std::size_t j = 0; j < nh; ++j) {
-        inc.hidden_bias[j] = momentum * inc.hidden_bias[j] + step_rate * grad.hidden_bias[j];
+        inc.hidden_bias[j] = momentum * inc.hidden_bias[j] + step_rate * hidden_sum[j];
         hidden_bias_[j] += inc.hidden_bias[j];
       }
     }

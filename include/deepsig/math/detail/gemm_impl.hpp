@@ -111,12 +111,11 @@ inline constexpr bool kPreBroadcastA = false;
 /// only one for pre-broadcast A and the plain-loop kernel), or straight from the caller's
 /// matrix, row-major (`rows`: element (i, p) at a[i * lda + p], Op::n) or transposed (`cols`:
 /// a[p * lda + i], Op::t). With AVX the broadcast of an A element is a load from any address,
-/// so packing A buys nothing but a copy: for the RBM shapes (m = 100 rows, k = 750) that copy
-/// was about 3% of a CD-1 epoch. Only whole MR-row tiles are read in place (the edge tile is
+/// so packing A buys nothing but a copy of A per depth block. Only whole MR-row tiles are read in place (the edge tile is
 /// packed, zero-padded), and only when the row stride is not a multiple of 256 bytes: such
 /// strides put the rows of a tile into a few L1 cache sets, where packing avoids the conflicts.
 enum class AMode : unsigned char { packed, rows, cols };
-template <class S, bool Vector>
+template <bool Vector>
 inline constexpr bool kDirectA = Vector && !kPreBroadcastA;
 template <class S>
 constexpr bool direct_a_stride_ok(std::size_t lda) noexcept {
@@ -132,8 +131,8 @@ struct Tiles {
   // Register tile: mr rows x nr columns of accumulators. Two vectors per row; as many rows
   // as the register file holds (16 registers without AVX-512: 6 x 2 accumulators + 2 B
   // vectors + 2 temporaries; 32 with it: 10 x 2 + 2 + 1, and 10 rows divide the RBM shapes
-  // m = 100 and 750 exactly, where 8 left a 4-row edge tile), measured on Zen 5. At SSE2, in one run of
-  // bench_gemm: 6 x 8 with pre-broadcast A 1.1-1.35x faster than 4 x 8 without it (the
+  // m = 100 and 750 exactly, where 8 left a 4-row edge tile with too few independent
+  // accumulators to keep both FMA pipes busy). At SSE2, in one run of bench_gemm: 6 x 8 with pre-broadcast A 1.1-1.35x faster than 4 x 8 without it (the
   // tile used before), 6 x 8 without pre-broadcast and 4 x 8 with it in between.
   static constexpr std::size_t mr = Vector ? (kVectorBytes == 64 ? 10 : 6) : 6;
   static constexpr std::size_t nr = Vector ? 2 * lanes : 16;
@@ -497,7 +496,7 @@ void run_single(const S* a, std::size_t lda, Op ta, const BSource<S>& src, S* c,
     return;
   }
   const bool prepacked = src.packed != nullptr;
-  const bool direct = kDirectA<S, Vector> && direct_a_stride_ok<S>(lda);
+  const bool direct = kDirectA<Vector> && direct_a_stride_ok<S>(lda);
   const std::size_t kcap = (std::min)(k, T::kc);
   // Packed A: the whole mc-row block, or with direct A only the edge tile.
   const std::size_t a_elems = (direct ? MR : round_up<S>((std::min)(m, T::mc), MR)) * kcap * AL;
