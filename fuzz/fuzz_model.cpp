@@ -1,7 +1,8 @@
 // libFuzzer target for the model loader (deepsig/learn/model_io.hpp).
 //
-// Feeds arbitrary bytes to parse_model for two encoder shapes: the tiny configuration of the
-// golden file and the paper's CMU configuration. Any outcome but success or deepsig::format_error
+// Feeds arbitrary bytes to parse_model for two encoder shapes (the tiny configuration of the
+// golden file and the paper's CMU configuration) and to parse_model_bytes (version-2 files of
+// any shape). Any outcome but success or deepsig::format_error
 // (a crash, a sanitizer report, another exception type, an allocation larger than the input
 // justifies) is a bug. A successfully parsed model must re-serialize to exactly the same bytes.
 //
@@ -16,6 +17,7 @@
 // Because the header carries a CRC-32, random mutations almost always stop at the checksum.
 // Define DEEPSIG_FUZZ_RESEAL=1 (-DDEEPSIG_FUZZ_RESEAL=1) to have the target rewrite the size and
 // checksum fields of every input first, so the fuzzer explores the parser behind them.
+#include <deepsig/learn/model.hpp>
 #include <deepsig/learn/model_io.hpp>
 #include <deepsig/motion/cmu_layout.hpp>
 
@@ -49,6 +51,15 @@ void parse_as(std::string_view bytes) {
   }
 }
 
+// The run-time Model (format version 2) of learn/model.hpp.
+void parse_any(std::string_view bytes) {
+  try {
+    const deepsig::Model model = deepsig::parse_model_bytes(bytes, "fuzz");
+    if (deepsig::serialize_model(model) != bytes) std::abort();  // round trip must be exact
+  } catch (const deepsig::format_error&) {
+  }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -63,5 +74,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 #endif
   parse_as<TinyEncoder>(bytes);
   parse_as<deepsig::MultiChannelEncoder<deepsig::CmuLayout>>(bytes);
+  parse_any(bytes);
   return 0;
 }

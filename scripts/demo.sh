@@ -1,15 +1,22 @@
 #!/usr/bin/env bash
-# The main job on the sample data shipped in data/: builds the `deepsig` command and runs it.
+# The main job on the sample data shipped in data/: builds the `deepsig` command, trains a
+# deep-signature model on the sample clips (windows of 120 frames every 10, as the 19 sample
+# clips cut into only about 80 automatic segments; 30 epochs instead of the paper's 50, so it
+# takes well under a minute on two cores), indexes their automatic segments, and asks the
+# question deepsig exists for: which segments are most like this one?
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/deps.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DDEEPSIG_BUILD_TESTS=OFF -DDEEPSIG_BUILD_BENCHMARKS=OFF >/dev/null
-cmake --build build --target example_deepsig -j2
+build=${DEEPSIG_DEMO_BUILD_DIR:-build-demo}
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DDEEPSIG_BUILD_TESTS=OFF -DDEEPSIG_BUILD_BENCHMARKS=OFF >/dev/null
+cmake --build "$build" --target example_deepsig -j2
+deepsig="$build/bin/deepsig"
 mkdir -p out
 set -x
-build/bin/deepsig info data/cmu/amc/*.amc data/cmu/bvh/*.bvh data/hdm05/amc/*.amc
-build/bin/deepsig info --json data/cmu/amc/02_01.amc data/cmu/bvh/131_01.bvh
-build/bin/deepsig convert data/cmu/amc/02_01.amc out/02_01.bvh
-build/bin/deepsig convert out/02_01.bvh out/02_01_back.amc
-build/bin/deepsig convert data/cmu/bvh/131_01.bvh out/131_01.amc
-build/bin/deepsig info out/02_01.bvh out/02_01_back.amc out/131_01.amc
+"$deepsig" info data/cmu/amc/02_01.amc data/cmu/bvh/131_01.bvh
+"$deepsig" train data/cmu/amc data/hdm05/amc --segments windows:120:10 --epochs 30 --seed 1 -o out/sample.dsm
+"$deepsig" index --model out/sample.dsm data/cmu/amc data/hdm05/amc -o out/sample.dsdb
+"$deepsig" info out/sample.dsm out/sample.dsdb
+# A walk of subject 16: which segments of the database move like its segment at frames 121-240?
+"$deepsig" query --db out/sample.dsdb --model out/sample.dsm data/cmu/amc/16_15.amc --frames 121:240 -k 7
+"$deepsig" convert data/cmu/amc/02_01.amc out/02_01.bvh

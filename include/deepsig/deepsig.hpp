@@ -5,6 +5,7 @@
 #include "deepsig/error.hpp"
 
 // math
+#include "deepsig/math/eigen.hpp"
 #include "deepsig/math/gemm.hpp"
 #include "deepsig/math/matrix.hpp"
 #include "deepsig/math/random.hpp"
@@ -14,8 +15,11 @@
 #include "deepsig/motion/cmu_layout.hpp"
 #include "deepsig/motion/convert.hpp"
 #include "deepsig/motion/fk.hpp"
+#include "deepsig/motion/frame_range.hpp"
 #include "deepsig/motion/layout.hpp"
+#include "deepsig/motion/layout_spec.hpp"
 #include "deepsig/motion/motion.hpp"
+#include "deepsig/motion/segment.hpp"
 #include "deepsig/motion/skeleton.hpp"
 
 // io
@@ -24,10 +28,16 @@
 #include "deepsig/io/binary.hpp"
 #include "deepsig/io/bvh.hpp"
 #include "deepsig/io/file.hpp"
+#include "deepsig/io/segment_table.hpp"
 #include "deepsig/io/text.hpp"
+
+// features
+#include "deepsig/features/features.hpp"
 
 // learn
 #include "deepsig/learn/encoder.hpp"
+#include "deepsig/learn/finetune.hpp"
+#include "deepsig/learn/model.hpp"
 #include "deepsig/learn/model_io.hpp"
 #include "deepsig/learn/rbm.hpp"
 #include "deepsig/learn/stack.hpp"
@@ -35,4 +45,13 @@
 #include "deepsig/learn/units.hpp"
 
 // index
+#include "deepsig/index/database.hpp"
+#include "deepsig/index/knn.hpp"
 #include "deepsig/index/signature.hpp"
+
+// align
+#include "deepsig/align/dtw.hpp"
+
+// eval
+#include "deepsig/eval/baselines.hpp"
+#include "deepsig/eval/metrics.hpp"

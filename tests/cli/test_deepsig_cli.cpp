@@ -1,64 +1,7 @@
 // Drives the `deepsig` example program the way a user does, on the sample data in data/.
-#include <gtest/gtest.h>
+#include "cli/cli_fixtures.hpp"
 
-#include <sys/wait.h>
-
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
-#include <string>
-
-#ifndef DEEPSIG_CLI_PATH
-#error "tests/cli needs the deepsig example (DEEPSIG_BUILD_EXAMPLES=ON)"
-#endif
-
-namespace fs = std::filesystem;
-
-namespace {
-
-struct CliResult {
-  int status = -1;
-  std::string out;
-  std::string err;
-};
-
-fs::path tmp_dir(const std::string& name) {
-  fs::path p = fs::path(DEEPSIG_TEST_TMP_DIR) / ("cli-" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-// Runs `deepsig ARGS` with stdout and stderr captured separately.
-CliResult run_cli(const std::string& args, const fs::path& dir) {
-  const fs::path out = dir / "stdout.txt";
-  const fs::path err = dir / "stderr.txt";
-  const std::string cmd = std::string("\"") + DEEPSIG_CLI_PATH + "\" " + args + " >\"" + out.string() +
-                          "\" 2>\"" + err.string() + "\"";
-  CliResult r;
-  const int raw = std::system(cmd.c_str());
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
-}
-
-// A path in double quotes for the shell. (Built with append: GCC 12 reports a false
-// -Wrestrict on chains of operator+ with string literals.)
-std::string quoted(const fs::path& p) {
-  std::string s;
-  s.append(1, '"').append(p.string()).append(1, '"');
-  return s;
-}
-
-std::string sample(const std::string& rel) { return quoted(fs::path(DEEPSIG_SAMPLE_DIR) / rel); }
-
-}  // namespace
+using namespace cli_test;
 
 TEST(Cli, InfoFindsTheAsfAndReportsTheClip) {
   const auto dir = tmp_dir("info");

@@ -33,6 +33,7 @@
 #include "deepsig/config.hpp"
 #include "deepsig/error.hpp"
 #include "deepsig/index/signature.hpp"
+#include "deepsig/learn/finetune.hpp"
 #include "deepsig/learn/rbm.hpp"
 #include "deepsig/learn/stack.hpp"
 #include "deepsig/learn/standardize.hpp"
@@ -48,6 +49,10 @@ struct EncoderTrainOptions {
   StackTrainOptions layers;   ///< per-layer RBM settings (Gaussian bottom, binary above)
   std::uint64_t seed = 1;     ///< channel c uses Rng(derive_seed(seed, c))
   unsigned threads = 1;       ///< channels trained in parallel (at most one thread per channel)
+  /// Autoencoder fine-tuning after pre-training (learn/finetune.hpp). Off by default (the
+  /// paper's recipe). Applied by Model::train and stored in version-2 model files;
+  /// MultiChannelEncoder (version-1 files) ignores it.
+  FinetuneOptions finetune;
   friend bool operator==(const EncoderTrainOptions&, const EncoderTrainOptions&) = default;
 };
 

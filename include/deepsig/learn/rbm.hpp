@@ -154,6 +154,9 @@ class Rbm {
   /// out = P(h = 1 | v) = sigmoid(v W + b) for every row of v. v: n x visible, out: n x hidden
   /// (asserted). No allocation.
   void hidden_probabilities(MatrixView<const float> v, MatrixView<float> out, unsigned threads = 1) const;
+  /// The same with W already packed (`w` must be PackedMatrix::pack(weights()) of the current
+  /// weights): same bits, no packing per call. For encoding one segment at a time.
+  void hidden_probabilities(MatrixView<const float> v, const PackedMatrix<float>& w, MatrixView<float> out) const;
   /// out = E[v | h] for every row of h. h: n x hidden, out: n x visible. No allocation.
   void visible_means(MatrixView<const float> h, MatrixView<float> out, unsigned threads = 1) const;
   /// Deterministic binary code: out(r, j) = 1 if P(h_j = 1 | v_r) > 0.5 else 0 (see stack.hpp

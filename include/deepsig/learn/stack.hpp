@@ -22,6 +22,7 @@
 #include <array>
 #include <concepts>
 #include <cstddef>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -87,28 +88,35 @@ struct StackWorkspace {
   std::vector<Matrix<float>> layers;
 };
 
-template <LayerSizeList Layers>
-class EncoderStack {
+/// A stack whose hidden sizes are run-time values (models loaded from files, see
+/// learn/model.hpp). EncoderStack<Layers> is the same stack with compile-time sizes.
+class RbmStack {
  public:
-  static constexpr std::size_t kLayers = Layers::count;
-  static constexpr std::size_t kTopBits = Layers::top;
-
-  EncoderStack() = default;
-  /// An untrained stack for inputs of `input_size` values: all parameters zero.
-  explicit EncoderStack(std::size_t input_size);
+  RbmStack() = default;
+  /// An untrained stack for inputs of `input_size` values with hidden sizes `hidden` (bottom to
+  /// top, at least one, all > 0; throws training_error otherwise): all parameters zero.
+  RbmStack(std::size_t input_size, std::span<const std::size_t> hidden);
 
   [[nodiscard]] std::size_t input_size() const noexcept { return bottom_.visible(); }
+  [[nodiscard]] std::size_t layer_count() const noexcept { return bottom_.hidden() == 0 ? 0 : 1 + upper_.size(); }
+  /// Hidden units of layer l (l < layer_count()).
+  [[nodiscard]] std::size_t hidden_size(std::size_t l) const noexcept {
+    DEEPSIG_ASSERT(l < layer_count());
+    return l == 0 ? bottom_.hidden() : upper_[l - 1].hidden();
+  }
+  /// Bits of the code: the top layer's size.
+  [[nodiscard]] std::size_t top_size() const noexcept { return upper_.empty() ? bottom_.hidden() : upper_.back().hidden(); }
 
   /// Layer 0, the Gaussian RBM.
   [[nodiscard]] const GaussianRbm& bottom() const noexcept { return bottom_; }
   [[nodiscard]] GaussianRbm& bottom() noexcept { return bottom_; }
-  /// Layer l >= 1, a binary RBM (asserted: 1 <= l < kLayers).
+  /// Layer l >= 1, a binary RBM (asserted: 1 <= l < layer_count()).
   [[nodiscard]] const BernoulliRbm& upper(std::size_t l) const noexcept {
-    DEEPSIG_ASSERT(l >= 1 && l < kLayers);
+    DEEPSIG_ASSERT(l >= 1 && l < layer_count());
     return upper_[l - 1];
   }
   [[nodiscard]] BernoulliRbm& upper(std::size_t l) noexcept {
-    DEEPSIG_ASSERT(l >= 1 && l < kLayers);
+    DEEPSIG_ASSERT(l >= 1 && l < layer_count());
     return upper_[l - 1];
   }
 
@@ -122,30 +130,43 @@ class EncoderStack {
                          std::size_t channel = 0, std::string_view name = "stack",
                          const ProgressCallback& progress = {});
 
-  /// out = top-layer probabilities of every input row (input: n x input_size(), out: n x kTopBits),
+  /// out = top-layer probabilities of every input row (input: n x input_size(), out: n x top_size()),
   /// mean-field through the layers. Uses `work` (resized on first use, then reused).
   void top_probabilities(MatrixView<const float> input, MatrixView<float> out, StackWorkspace& work) const;
 
-  friend bool operator==(const EncoderStack&, const EncoderStack&) = default;
+  friend bool operator==(const RbmStack&, const RbmStack&) = default;
 
  private:
   GaussianRbm bottom_;
-  std::array<BernoulliRbm, kLayers - 1> upper_{};
+  std::vector<BernoulliRbm> upper_;
+};
+
+/// The stack of one channel with compile-time hidden sizes `Layers` (the paper's: PaperLayers).
+template <LayerSizeList Layers>
+class EncoderStack : public RbmStack {
+ public:
+  static constexpr std::size_t kLayers = Layers::count;
+  static constexpr std::size_t kTopBits = Layers::top;
+
+  EncoderStack() = default;
+  /// An untrained stack for inputs of `input_size` values: all parameters zero.
+  explicit EncoderStack(std::size_t input_size) : RbmStack(input_size, std::span<const std::size_t>(Layers::values)) {}
+
+  friend bool operator==(const EncoderStack&, const EncoderStack&) = default;
 };
 
 // ---- implementation ---------------------------------------------------------------------
 
-template <LayerSizeList Layers>
-EncoderStack<Layers>::EncoderStack(std::size_t input_size) : bottom_(input_size, Layers::values[0]) {
-  for (std::size_t l = 1; l < kLayers; ++l) {
-    upper_[l - 1] = BernoulliRbm(Layers::values[l - 1], Layers::values[l]);
-  }
+inline RbmStack::RbmStack(std::size_t input_size, std::span<const std::size_t> hidden) {
+  if (hidden.empty()) throw training_error("a stack needs at least one layer");
+  for (const std::size_t h : hidden)
+    if (h == 0) throw training_error("every layer needs at least one hidden unit");
+  bottom_ = GaussianRbm(input_size, hidden[0]);
+  for (std::size_t l = 1; l < hidden.size(); ++l) upper_.emplace_back(hidden[l - 1], hidden[l]);
 }
 
-template <LayerSizeList Layers>
-StackTrainReport EncoderStack<Layers>::train(MatrixView<const float> data, const StackTrainOptions& options,
-                                             Rng& rng, std::size_t channel, std::string_view name,
-                                             const ProgressCallback& progress) {
+inline StackTrainReport RbmStack::train(MatrixView<const float> data, const StackTrainOptions& options, Rng& rng,
+                                        std::size_t channel, std::string_view name, const ProgressCallback& progress) {
   if (data.cols() != input_size()) {
     throw training_error(std::string(name) + ": training data has " + std::to_string(data.cols()) +
                          " columns, the stack expects " + std::to_string(input_size()));
@@ -172,13 +193,13 @@ StackTrainReport EncoderStack<Layers>::train(MatrixView<const float> data, const
   // Each layer's probabilities are the next layer's data.
   Matrix<float> below(data.rows(), bottom_.hidden());
   bottom_.hidden_probabilities(data, below.view(), options.gaussian.threads);
-  for (std::size_t l = 1; l < kLayers; ++l) {
+  for (std::size_t l = 1; l < layer_count(); ++l) {
     BernoulliRbm& r = upper_[l - 1];
     where = label(l, BernoulliUnits::name, r.visible(), r.hidden());
     r.initialize(rng, options.bernoulli.init_stddev);
     (void)r.train(below.view(), options.bernoulli, rng, {where, channel, l}, wrapped);
     if (report.stopped) return report;
-    if (l + 1 < kLayers) {
+    if (l + 1 < layer_count()) {
       Matrix<float> above(data.rows(), r.hidden());
       r.hidden_probabilities(below.view(), above.view(), options.bernoulli.threads);
       below = std::move(above);
@@ -187,24 +208,24 @@ StackTrainReport EncoderStack<Layers>::train(MatrixView<const float> data, const
   return report;
 }
 
-template <LayerSizeList Layers>
-void EncoderStack<Layers>::top_probabilities(MatrixView<const float> input, MatrixView<float> out,
-                                             StackWorkspace& work) const {
-  DEEPSIG_ASSERT(input.cols() == input_size() && out.cols() == kTopBits && out.rows() == input.rows());
+inline void RbmStack::top_probabilities(MatrixView<const float> input, MatrixView<float> out,
+                                        StackWorkspace& work) const {
+  DEEPSIG_ASSERT(input.cols() == input_size() && out.cols() == top_size() && out.rows() == input.rows());
   const std::size_t n = input.rows();
-  if constexpr (kLayers == 1) {
+  const std::size_t layers = layer_count();
+  if (layers == 1) {
     bottom_.hidden_probabilities(input, out);
     return;
   }
-  work.layers.resize(kLayers - 1);
-  for (std::size_t l = 0; l + 1 < kLayers; ++l) {
+  work.layers.resize(layers - 1);
+  for (std::size_t l = 0; l + 1 < layers; ++l) {
     Matrix<float>& m = work.layers[l];
-    if (m.rows() < n || m.cols() != Layers::values[l]) m.resize(n, Layers::values[l]);
+    if (m.rows() < n || m.cols() != hidden_size(l)) m.resize(n, hidden_size(l));
   }
   bottom_.hidden_probabilities(input, work.layers[0].view().rows_range(0, n));
-  for (std::size_t l = 1; l < kLayers; ++l) {
+  for (std::size_t l = 1; l < layers; ++l) {
     const MatrixView<const float> in = work.layers[l - 1].view().rows_range(0, n);
-    const MatrixView<float> dst = l + 1 < kLayers ? work.layers[l].view().rows_range(0, n) : out;
+    const MatrixView<float> dst = l + 1 < layers ? work.layers[l].view().rows_range(0, n) : out;
     upper_[l - 1].hidden_probabilities(in, dst);
   }
 }

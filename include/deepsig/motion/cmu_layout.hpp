@@ -101,10 +101,46 @@ struct CmuLayout {
 
   static constexpr std::array<ChannelDef, 5> channels = make_channels(std::array<ChannelSpec, 5>{{
       {"left_arm", 7}, {"right_arm", 7}, {"left_leg", 4}, {"right_leg", 4}, {"torso", 15}}});
+
+  /// Weight of each channel DOF (aligned with `channel_dofs`) in the weighted joint-rotation
+  /// speed of automatic segmentation (section 4.1: "Torso joint rotations are given higher
+  /// weights than end-effector joint rotations"). Translations do not count (weight 0): the
+  /// root's speed through the room is not a pose change. docs/segmentation.md says how the
+  /// values were chosen.
+  static constexpr std::array<float, 37> velocity_weights{{
+      // left_arm: clavicle ry rz, humerus rx ry rz, radius rx, wrist ry
+      0.7f, 0.7f, 0.7f, 0.7f, 0.7f, 0.4f, 0.2f,
+      // right_arm
+      0.7f, 0.7f, 0.7f, 0.7f, 0.7f, 0.4f, 0.2f,
+      // left_leg: femur rx ry rz, tibia rx
+      0.7f, 0.7f, 0.7f, 0.4f,
+      // right_leg
+      0.7f, 0.7f, 0.7f, 0.4f,
+      // torso: root tx ty tz (not counted), root rx ry rz, lowerback, upperback, thorax
+      0.0f, 0.0f, 0.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f,
+  }};
+
+  /// The joints whose positions form each channel of `positions` features (features/), grouped
+  /// by channel like channel_dofs. A joint sits at the start of its bone (motion/skeleton.hpp),
+  /// so "lradius" is the elbow and "ltibia" the knee. The skeleton's root stands for the root
+  /// trajectory (relative to the segment's first frame); every other joint is taken relative
+  /// to the root of the same frame. Values per frame: 4 joints x 3 coordinates per limb, and
+  /// 3 (trajectory) + 4 x 3 for the torso: 12, 12, 12, 12, 15 (docs/features.md).
+  static constexpr std::array<std::string_view, 21> channel_joints{{
+      "lhumerus", "lradius", "lwrist", "lfingers",  // left_arm: shoulder, elbow, wrist, hand
+      "rhumerus", "rradius", "rwrist", "rfingers",  // right_arm
+      "lfemur", "ltibia", "lfoot", "ltoes",          // left_leg: hip, knee, ankle, ball of foot
+      "rfemur", "rtibia", "rfoot", "rtoes",          // right_leg
+      "root", "upperback", "thorax", "lowerneck", "head",  // torso: trajectory, spine, neck, head
+  }};
+  static constexpr std::array<ChannelDef, 5> joint_channels = make_channels(std::array<ChannelSpec, 5>{{
+      {"left_arm", 4}, {"right_arm", 4}, {"left_leg", 4}, {"right_leg", 4}, {"torso", 5}}});
 };
 
 static_assert(SkeletonLayout<CmuLayout>);
 static_assert(layout_is_valid<CmuLayout>());
+static_assert(HasChannelJoints<CmuLayout> && joint_channels_are_valid<CmuLayout>());
+static_assert(HasVelocityWeights<CmuLayout> && velocity_weights_are_valid<CmuLayout>());
 static_assert(kChannelCount<CmuLayout> == 5 && kLayoutDofCount<CmuLayout> == 62 &&
               kChannelDofCount<CmuLayout> == 37 && kMaxChannelSize<CmuLayout> == 15);
 

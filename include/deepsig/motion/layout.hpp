@@ -159,6 +159,40 @@ consteval std::array<std::uint16_t, M> dof_indices(const std::array<DofRef, N>& 
 template <std::size_t C>
 consteval std::array<ChannelDef, C> make_channels(const std::array<ChannelSpec, C>& specs);
 
+/// Optional layout members beyond the DOF channels:
+///
+///   static constexpr std::array<std::string_view, J> channel_joints{...};  // joint names,
+///                                                            // grouped by channel
+///   static constexpr std::array<ChannelDef, C> joint_channels{...};  // partition of
+///                                  // channel_joints, one per channel, same names and order
+///   static constexpr std::array<float, M> velocity_weights{...};     // one per channel_dofs entry
+///
+/// `channel_joints` feed `positions` features (features/features.hpp): each channel's joint
+/// positions from forward kinematics. `velocity_weights` weigh each channel DOF in the joint
+/// rotation speed of automatic segmentation (motion/segment.hpp). A layout without them still
+/// works with `angles` features and unit weights.
+template <class L>
+concept HasChannelJoints = SkeletonLayout<L> && requires {
+  typename std::integral_constant<std::size_t, L::channel_joints.size()>;
+  typename std::integral_constant<std::size_t, L::joint_channels.size()>;
+} && detail::kIsStdArrayOf<decltype(L::channel_joints), std::string_view> &&
+                           detail::kIsStdArrayOf<decltype(L::joint_channels), ChannelDef>;
+
+template <class L>
+concept HasVelocityWeights = SkeletonLayout<L> && requires {
+  typename std::integral_constant<std::size_t, L::velocity_weights.size()>;
+} && detail::kIsStdArrayOf<decltype(L::velocity_weights), float>;
+
+/// True when L's joint channels are consistent: one joint channel per DOF channel with the same
+/// name, in order, tiling channel_joints, none empty, no empty or repeated joint name within a
+/// channel. Compilation fails inside `layout_error_<problem>` otherwise, like layout_is_valid.
+template <HasChannelJoints L>
+consteval bool joint_channels_are_valid();
+
+/// True when L::velocity_weights has one finite, non-negative weight per channel_dofs entry.
+template <HasVelocityWeights L>
+consteval bool velocity_weights_are_valid();
+
 /// A layout bound to one runtime skeleton: the frame index of every layout DOF, found once by
 /// bone and DOF name. Copyable, no heap memory (two fixed arrays).
 template <SkeletonLayout L>

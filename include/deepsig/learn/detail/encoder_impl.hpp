@@ -2,6 +2,7 @@
 // directly.
 #pragma once
 
+#include "deepsig/learn/detail/train_channels.hpp"
 #include "deepsig/learn/encoder.hpp"
 
 DEEPSIG_BEGIN_NAMESPACE
@@ -35,56 +36,18 @@ EncoderTrainReport MultiChannelEncoder<Layout, Frames, Layers>::train(const Chan
     }
   }
 
-  std::array<StackTrainReport, kChannels> reports;
-  std::array<std::exception_ptr, kChannels> errors{};
-  std::mutex callback_mutex;
-  std::atomic<bool> stop{false};
-  auto serialized = [&](const EpochStats& s) {
-    std::lock_guard<std::mutex> lock(callback_mutex);
-    if (stop.load()) return false;
-    if (progress && !progress(s)) {
-      stop.store(true);
-      return false;
-    }
-    return true;
-  };
-  auto train_channel = [&](std::size_t c) {
-    try {
-      if (stop.load()) {
-        reports[c].stopped = true;
-        return;
-      }
-      Matrix<float> standardized(n, input_size(c));
-      standardizers_[c].fit(data[c]);
-      standardizers_[c].apply(data[c], standardized.view());
-      Rng rng(derive_seed(options.seed, c));
-      const std::string name = "channel '" + std::string(Layout::channels[c].name) + "'";
-      reports[c] = stacks_[c].train(standardized.view(), options.layers, rng, c, name, serialized);
-    } catch (...) {
-      errors[c] = std::current_exception();
-      stop.store(true);
-    }
-  };
-
-  const unsigned workers = (std::min)(static_cast<unsigned>(kChannels), (std::max)(options.threads, 1u));
-  if (workers <= 1) {
-    for (std::size_t c = 0; c < kChannels; ++c) train_channel(c);
-  } else {
-    std::atomic<std::size_t> next{0};
-    std::vector<std::jthread> pool;
-    pool.reserve(workers);
-    for (unsigned w = 0; w < workers; ++w) {
-      pool.emplace_back([&] {
-        for (std::size_t c = next++; c < kChannels; c = next++) train_channel(c);
+  const std::vector<StackTrainReport> reports = detail::train_channels(
+      kChannels, options.threads, progress, [&](std::size_t c, const ProgressCallback& serialized) {
+        Matrix<float> standardized(n, input_size(c));
+        standardizers_[c].fit(data[c]);
+        standardizers_[c].apply(data[c], standardized.view());
+        Rng rng(derive_seed(options.seed, c));
+        const std::string name = "channel '" + std::string(Layout::channels[c].name) + "'";
+        return stacks_[c].train(standardized.view(), options.layers, rng, c, name, serialized);
       });
-    }
-  }  // jthreads join here
-  for (const auto& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
   options_ = options;
   EncoderTrainReport report;
-  for (auto& r : reports) {
+  for (const auto& r : reports) {
     report.epochs.insert(report.epochs.end(), r.epochs.begin(), r.epochs.end());
     report.stopped = report.stopped || r.stopped;
   }

@@ -138,6 +138,18 @@ void Rbm<V>::hidden_probabilities(MatrixView<const float> v, MatrixView<float> o
 }
 
 template <VisibleUnits V>
+void Rbm<V>::hidden_probabilities(MatrixView<const float> v, const PackedMatrix<float>& w,
+                                  MatrixView<float> out) const {
+  DEEPSIG_ASSERT(v.cols() == visible() && out.cols() == hidden() && v.rows() == out.rows());
+  DEEPSIG_ASSERT(w.rows() == visible() && w.cols() == hidden());
+  gemm_nn<float>(v, w, out, 1.0f, 0.0f);
+  for (std::size_t r = 0; r < out.rows(); ++r) {
+    const auto row = out.row(r);
+    for (std::size_t j = 0; j < row.size(); ++j) row[j] = sigmoid(row[j] + hidden_bias_[j]);
+  }
+}
+
+template <VisibleUnits V>
 void Rbm<V>::visible_means(MatrixView<const float> h, MatrixView<float> out, unsigned threads) const {
   DEEPSIG_ASSERT(h.cols() == hidden() && out.cols() == visible() && h.rows() == out.rows());
   gemm_nt<float>(h, weights_.view(), out, 1.0f, 0.0f, GemmOptions{threads});

@@ -35,6 +35,13 @@ inline void layout_error_dof_used_twice() {}
 inline void layout_error_dof_not_in_layout() {}
 inline void layout_error_no_such_channel() {}
 inline void layout_error_channel_too_large() {}
+inline void layout_error_joint_channels_do_not_match_channels() {}
+inline void layout_error_joint_channels_do_not_cover() {}
+inline void layout_error_empty_joint_channel() {}
+inline void layout_error_empty_joint_name() {}
+inline void layout_error_joint_used_twice_in_a_channel() {}
+inline void layout_error_velocity_weights_size() {}
+inline void layout_error_velocity_weight_negative_or_not_finite() {}
 }  // namespace detail
 
 constexpr std::string_view describe(LayoutProblem p) noexcept {
@@ -110,6 +117,45 @@ consteval bool layout_is_valid() {
     case LayoutProblem::dof_used_twice: detail::layout_error_dof_used_twice(); break;
   }
   return false;
+}
+
+template <HasChannelJoints L>
+consteval bool joint_channels_are_valid() {
+  const auto& jc = L::joint_channels;
+  const auto& joints = L::channel_joints;
+  if (jc.size() != L::channels.size()) {
+    detail::layout_error_joint_channels_do_not_match_channels();
+    return false;
+  }
+  std::size_t next = 0;
+  for (std::size_t c = 0; c < jc.size(); ++c) {
+    if (jc[c].name != L::channels[c].name) detail::layout_error_joint_channels_do_not_match_channels();
+    if (jc[c].size == 0) detail::layout_error_empty_joint_channel();
+    if (jc[c].first != next) detail::layout_error_joint_channels_do_not_cover();
+    next += jc[c].size;
+  }
+  if (next != joints.size()) detail::layout_error_joint_channels_do_not_cover();
+  for (std::size_t c = 0; c < jc.size(); ++c) {
+    for (std::size_t i = jc[c].first; i < jc[c].first + jc[c].size && i < joints.size(); ++i) {
+      if (joints[i].empty()) detail::layout_error_empty_joint_name();
+      for (std::size_t k = jc[c].first; k < i; ++k)
+        if (joints[k] == joints[i]) detail::layout_error_joint_used_twice_in_a_channel();
+    }
+  }
+  return true;
+}
+
+template <HasVelocityWeights L>
+consteval bool velocity_weights_are_valid() {
+  if (L::velocity_weights.size() != L::channel_dofs.size()) {
+    detail::layout_error_velocity_weights_size();
+    return false;
+  }
+  for (const float w : L::velocity_weights) {
+    // Finite and >= 0 (NaN fails the first comparison).
+    if (!(w >= 0.0f && w <= 3.0e38f)) detail::layout_error_velocity_weight_negative_or_not_finite();
+  }
+  return true;
 }
 
 template <SkeletonLayout L>

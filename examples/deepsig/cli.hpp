@@ -1,0 +1,130 @@
+// The `deepsig` command: what its subcommands share (argument parsing, loading clips, cutting
+// them into segments, progress reports, JSON output). See main.cpp for the commands.
+#pragma once
+
+#include <deepsig/deepsig.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace cli {
+
+namespace fs = std::filesystem;
+
+/// A malformed command line (unknown option, missing or malformed value): printed as
+/// "deepsig: error: ..." with the usage text, exit status 1.
+struct usage_error : deepsig::error {
+  using deepsig::error::error;
+};
+
+/// Well-formed arguments that do not fit the data (an unknown channel name, frames outside the
+/// clip, a model of another layout than the database): one line "deepsig: error: ...", exit 2.
+struct input_error : deepsig::error {
+  using deepsig::error::error;
+};
+
+/// Parsed arguments: options by name (repeatable) and positional arguments.
+struct Args {
+  std::string command;
+  std::map<std::string, std::vector<std::string>> options;
+  std::vector<std::string> positional;
+
+  [[nodiscard]] bool flag(const std::string& name) const { return options.count(name) != 0; }
+  [[nodiscard]] std::optional<std::string> value(const std::string& name) const;
+  [[nodiscard]] std::string value_or(const std::string& name, const std::string& fallback) const;
+  [[nodiscard]] double number(const std::string& name, double fallback, double lo, double hi) const;
+  [[nodiscard]] std::size_t count(const std::string& name, std::size_t fallback, std::size_t lo, std::size_t hi) const;
+  [[nodiscard]] std::vector<std::string> values(const std::string& name) const;
+};
+
+/// Parses argv[first..]: `--name value` for options in `with_value`, `--name` for the others in
+/// `flags`, `-k N` as `--k`. Throws usage_error for an unknown option or a missing value.
+Args parse_args(int argc, char** argv, int first, const std::vector<std::string>& with_value,
+                const std::vector<std::string>& flags);
+
+std::string json_string(std::string_view s);
+std::string lower_extension(const fs::path& p);
+
+struct Loaded {
+  std::string format;  // "amc", "bvh" or "asf"
+  deepsig::Clip clip;
+  fs::path asf;  // the ASF used, for AMC
+};
+using AsfCache = std::map<fs::path, deepsig::Skeleton>;
+
+/// Loads an AMC (with its ASF, found beside it unless `asf` is given), a BVH, or an ASF alone.
+Loaded load_clip(const fs::path& path, const std::optional<fs::path>& asf, double fps, AsfCache& cache);
+
+/// The motion files (.amc, .bvh) named by `inputs`: files as given, folders searched
+/// recursively, in sorted order. Throws usage_error for a path that does not exist.
+std::vector<fs::path> collect_motion_files(const std::vector<std::string>& inputs);
+
+/// How clips are cut: "auto" (velocity-based, paper section 4.1), "clip" (each file one
+/// segment), "windows:LEN:HOP" (frames), or a TSV of frame ranges.
+struct SegmentSpec {
+  enum class Kind { automatic, clip, windows, table } kind = Kind::automatic;
+  std::size_t length = 0, hop = 0;
+  fs::path table;
+  std::string describe() const;
+};
+SegmentSpec parse_segment_spec(const std::string& s);
+
+/// One file's segments for `spec` (a table's rows for this file, or computed).
+std::vector<deepsig::FrameRange> cut(const deepsig::Motion& m, const deepsig::BoundLayout& bound, const SegmentSpec& spec);
+
+/// Progress on stderr: a rewritten line on a terminal, plain lines otherwise.
+class Progress {
+ public:
+  Progress();
+  [[nodiscard]] bool terminal() const noexcept { return tty_; }
+  /// A status line; on a terminal it replaces the previous one, otherwise printed when
+  /// `plain` is true.
+  void update(const std::string& line, bool plain);
+  /// Ends the status line (on a terminal) and prints `line` as a permanent one.
+  void done(const std::string& line);
+
+ private:
+  bool tty_ = false;
+  std::size_t last_width_ = 0;
+};
+
+std::string format_seconds(double s);
+
+/// Prints "deepsig: error: ..." style messages of deepsig errors.
+void print_error(const std::exception& e);
+
+/// Collects a training/indexing corpus: every file's segments and features, files that fail
+/// are reported and skipped.
+struct Corpus {
+  struct ClipEntry {
+    fs::path path;
+    double fps = 0.0;
+    std::uint32_t frames = 0;
+    std::vector<deepsig::FrameRange> segments;
+    std::vector<std::string> labels;  // per segment, from a table ("" otherwise)
+  };
+  std::vector<ClipEntry> clips;
+  deepsig::FeatureSet features;
+  std::size_t failed = 0;
+};
+
+/// Reads every input (files and folders, or the files a TSV names), cuts it per `spec`,
+/// computes `features` for `layout` and appends them. Reports progress; prints and counts
+/// files that cannot be read or do not fit the layout.
+Corpus build_corpus(const std::vector<std::string>& inputs, const SegmentSpec& spec, const deepsig::LayoutSpec& layout,
+                    const deepsig::FeatureSpec& features, const std::optional<fs::path>& asf, double fps,
+                    Progress& progress);
+
+int cmd_train(const Args& a);
+int cmd_index(const Args& a);
+int cmd_query(const Args& a);
+int cmd_eval(const Args& a);
+int cmd_info(const Args& a);
+int cmd_convert(const Args& a);
+
+}  // namespace cli

@@ -1,0 +1,342 @@
+// The `deepsig` command: shared helpers (see cli.hpp).
+#include "cli.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <set>
+
+#if defined(_WIN32)
+#include <io.h>
+#define DEEPSIG_CLI_ISATTY(fd) _isatty(fd)
+#define DEEPSIG_CLI_FILENO(f) _fileno(f)
+#else
+#include <unistd.h>
+#define DEEPSIG_CLI_ISATTY(fd) isatty(fd)
+#define DEEPSIG_CLI_FILENO(f) fileno(f)
+#endif
+
+namespace cli {
+
+std::optional<std::string> Args::value(const std::string& name) const {
+  const auto it = options.find(name);
+  if (it == options.end() || it->second.empty()) return std::nullopt;
+  return it->second.back();
+}
+
+std::string Args::value_or(const std::string& name, const std::string& fallback) const {
+  return value(name).value_or(fallback);
+}
+
+std::vector<std::string> Args::values(const std::string& name) const {
+  const auto it = options.find(name);
+  return it == options.end() ? std::vector<std::string>{} : it->second;
+}
+
+double Args::number(const std::string& name, double fallback, double lo, double hi) const {
+  const auto v = value(name);
+  if (!v) return fallback;
+  char* end = nullptr;
+  errno = 0;
+  const double x = std::strtod(v->c_str(), &end);
+  if (end == v->c_str() || *end != '\0' || errno != 0 || !(x >= lo && x <= hi)) {
+    throw usage_error("--" + name + " needs a number from " + std::to_string(lo) + " to " + std::to_string(hi) +
+                      ", got '" + *v + "'");
+  }
+  return x;
+}
+
+std::size_t Args::count(const std::string& name, std::size_t fallback, std::size_t lo, std::size_t hi) const {
+  const auto v = value(name);
+  if (!v) return fallback;
+  std::size_t x = 0;
+  const auto r = std::from_chars(v->data(), v->data() + v->size(), x);
+  if (r.ec != std::errc{} || r.ptr != v->data() + v->size() || x < lo || x > hi) {
+    throw usage_error("--" + name + " needs a whole number from " + std::to_string(lo) + " to " + std::to_string(hi) +
+                      ", got '" + *v + "'");
+  }
+  return x;
+}
+
+Args parse_args(int argc, char** argv, int first, const std::vector<std::string>& with_value,
+                const std::vector<std::string>& flags) {
+  Args a;
+  auto has = [](const std::vector<std::string>& v, const std::string& s) {
+    return std::find(v.begin(), v.end(), s) != v.end();
+  };
+  for (int i = first; i < argc; ++i) {
+    std::string s = argv[i];
+    if (s.size() > 1 && s[0] == '-' && s != "-") {
+      std::string name = s.substr(s[1] == '-' ? 2 : 1);
+      if (name == "o") name = "output";
+      std::optional<std::string> inline_value;
+      if (const auto eq = name.find('='); eq != std::string::npos) {
+        inline_value = name.substr(eq + 1);
+        name.resize(eq);
+      }
+      if (has(with_value, name)) {
+        if (!inline_value) {
+          if (i + 1 >= argc) throw usage_error("option '" + s + "' needs a value");
+          inline_value = argv[++i];
+        }
+        a.options[name].push_back(*inline_value);
+      } else if (has(flags, name) && !inline_value) {
+        a.options[name];
+      } else {
+        throw usage_error("unknown option '" + s + "'");
+      }
+    } else {
+      a.positional.push_back(s);
+    }
+  }
+  return a;
+}
+
+std::string json_string(std::string_view s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (c < 0x20 || c >= 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else {
+      out += ch;
+    }
+  }
+  return out + "\"";
+}
+
+std::string lower_extension(const fs::path& p) {
+  std::string e = p.extension().string();
+  if (!e.empty() && e[0] == '.') e.erase(0, 1);
+  for (char& c : e) c = static_cast<char>((c >= 'A' && c <= 'Z') ? c - 'A' + 'a' : c);
+  return e;
+}
+
+namespace {
+const deepsig::Skeleton& cached_asf(const fs::path& path, AsfCache& cache) {
+  auto it = cache.find(path);
+  if (it == cache.end()) it = cache.emplace(path, deepsig::read_asf(path)).first;
+  return it->second;
+}
+}  // namespace
+
+Loaded load_clip(const fs::path& path, const std::optional<fs::path>& asf, double fps, AsfCache& cache) {
+  const std::string ext = lower_extension(path);
+  Loaded out;
+  if (ext == "bvh") {
+    out.format = "bvh";
+    out.clip = deepsig::read_bvh(path);
+  } else if (ext == "amc") {
+    out.format = "amc";
+    if (asf) {
+      out.asf = *asf;
+    } else if (auto found = deepsig::find_asf_for_amc(path)) {
+      out.asf = *found;
+    } else {
+      throw deepsig::io_error(path.string() +
+                              ": error: no ASF found for this AMC (looked in its folder and in a "
+                              "sibling asf/ folder for the longest '_'-separated prefix of its "
+                              "name); pass --asf FILE");
+    }
+    out.clip.skeleton = cached_asf(out.asf, cache);
+    out.clip.motion = deepsig::read_amc(path, out.clip.skeleton, 1.0 / fps);
+  } else if (ext == "asf") {
+    out.format = "asf";
+    out.clip.skeleton = cached_asf(path, cache);
+    out.clip.motion = deepsig::Motion(0, out.clip.skeleton.dof_count(), 1.0 / fps);
+  } else {
+    throw deepsig::io_error(path.string() + ": error: unknown file type '." + ext +
+                            "' (expected .amc, .asf or .bvh)");
+  }
+  return out;
+}
+
+std::vector<fs::path> collect_motion_files(const std::vector<std::string>& inputs) {
+  std::vector<fs::path> out;
+  for (const std::string& in : inputs) {
+    const fs::path p(in);
+    std::error_code ec;
+    if (fs::is_directory(p, ec)) {
+      std::vector<fs::path> found;
+      for (auto it = fs::recursive_directory_iterator(p, fs::directory_options::skip_permission_denied, ec);
+           !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+        const std::string ext = lower_extension(it->path());
+        if (it->is_regular_file(ec) && (ext == "amc" || ext == "bvh")) found.push_back(it->path());
+      }
+      std::sort(found.begin(), found.end());
+      out.insert(out.end(), found.begin(), found.end());
+    } else if (fs::exists(p, ec)) {
+      out.push_back(p);
+    } else {
+      throw usage_error("'" + in + "' does not exist");
+    }
+  }
+  return out;
+}
+
+std::string SegmentSpec::describe() const {
+  switch (kind) {
+    case Kind::automatic: return "auto";
+    case Kind::clip: return "clip";
+    case Kind::windows: return "windows:" + std::to_string(length) + ":" + std::to_string(hop);
+    case Kind::table: return table.string();
+  }
+  return "?";
+}
+
+SegmentSpec parse_segment_spec(const std::string& s) {
+  SegmentSpec spec;
+  if (s == "auto") return spec;
+  if (s == "clip") {
+    spec.kind = SegmentSpec::Kind::clip;
+    return spec;
+  }
+  if (s.rfind("windows:", 0) == 0) {
+    spec.kind = SegmentSpec::Kind::windows;
+    const std::string rest = s.substr(8);
+    const auto colon = rest.find(':');
+    const std::string len = rest.substr(0, colon);
+    const std::string hop = colon == std::string::npos ? len : rest.substr(colon + 1);
+    auto parse = [&](const std::string& t, std::size_t& v) {
+      const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+      if (r.ec != std::errc{} || r.ptr != t.data() + t.size() || v == 0 || v > 1000000) {
+        throw usage_error("--segments windows:LEN:HOP needs positive frame counts, got '" + s + "'");
+      }
+    };
+    parse(len, spec.length);
+    parse(hop, spec.hop);
+    return spec;
+  }
+  if (lower_extension(s) == "tsv") {
+    spec.kind = SegmentSpec::Kind::table;
+    spec.table = s;
+    return spec;
+  }
+  throw usage_error("--segments must be auto, clip, windows:LEN:HOP or a .tsv file, got '" + s + "'");
+}
+
+std::vector<deepsig::FrameRange> cut(const deepsig::Motion& m, const deepsig::BoundLayout& bound, const SegmentSpec& spec) {
+  switch (spec.kind) {
+    case SegmentSpec::Kind::automatic: {
+      deepsig::VelocityWeights w;
+      w.dofs.assign(bound.weighted_dofs().begin(), bound.weighted_dofs().end());
+      w.weights.assign(bound.weights().begin(), bound.weights().end());
+      return deepsig::auto_segments(m, w);
+    }
+    case SegmentSpec::Kind::clip: return deepsig::whole_clip(m.frames());
+    case SegmentSpec::Kind::windows: return deepsig::fixed_windows(m.frames(), spec.length, spec.hop);
+    case SegmentSpec::Kind::table: break;
+  }
+  return {};
+}
+
+Progress::Progress() : tty_(DEEPSIG_CLI_ISATTY(DEEPSIG_CLI_FILENO(stderr)) != 0) {}
+
+void Progress::update(const std::string& line, bool plain) {
+  if (tty_) {
+    std::string l = line;
+    if (l.size() < last_width_) l.append(last_width_ - l.size(), ' ');
+    std::fprintf(stderr, "\r%s", l.c_str());
+    std::fflush(stderr);
+    last_width_ = line.size();
+  } else if (plain) {
+    std::fprintf(stderr, "%s\n", line.c_str());
+  }
+}
+
+void Progress::done(const std::string& line) {
+  if (tty_ && last_width_ > 0) {
+    std::fprintf(stderr, "\r%s\r", std::string(last_width_, ' ').c_str());
+    last_width_ = 0;
+  }
+  std::fprintf(stderr, "%s\n", line.c_str());
+}
+
+std::string format_seconds(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  const auto t = static_cast<long long>(std::llround(s));
+  char buf[32];
+  if (t >= 3600) {
+    std::snprintf(buf, sizeof buf, "%lld:%02lld:%02lld", t / 3600, (t / 60) % 60, t % 60);
+  } else {
+    std::snprintf(buf, sizeof buf, "%lld:%02lld", t / 60, t % 60);
+  }
+  return buf;
+}
+
+void print_error(const std::exception& e) {
+  std::fflush(stdout);
+  if (dynamic_cast<const usage_error*>(&e) != nullptr || dynamic_cast<const input_error*>(&e) != nullptr) {
+    std::fprintf(stderr, "deepsig: error: %s\n", e.what());
+  } else {
+    std::fprintf(stderr, "%s\n", e.what());
+  }
+}
+
+Corpus build_corpus(const std::vector<std::string>& inputs, const SegmentSpec& spec, const deepsig::LayoutSpec& layout,
+                    const deepsig::FeatureSpec& features, const std::optional<fs::path>& asf, double fps,
+                    Progress& progress) {
+  Corpus corpus;
+  {
+    deepsig::Model probe(layout, features, {1});
+    corpus.features = deepsig::FeatureSet(probe.input_sizes());
+  }
+  // The files and, for a table, each file's rows.
+  std::vector<fs::path> files;
+  std::map<fs::path, std::vector<deepsig::SegmentRow>> rows;
+  if (spec.kind == SegmentSpec::Kind::table) {
+    const std::vector<deepsig::SegmentRow> table = deepsig::read_segment_table(spec.table);
+    std::set<fs::path> wanted;
+    for (const std::string& in : inputs) wanted.insert(fs::weakly_canonical(in));
+    for (const deepsig::SegmentRow& r : table) {
+      if (!wanted.empty() && wanted.count(fs::weakly_canonical(r.file)) == 0) continue;
+      if (rows.count(r.file) == 0) files.push_back(r.file);
+      rows[r.file].push_back(r);
+    }
+  } else {
+    files = collect_motion_files(inputs);
+  }
+  AsfCache cache;
+  const auto start = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    const fs::path& file = files[i];
+    try {
+      const Loaded l = load_clip(file, asf, fps, cache);
+      deepsig::FeatureExtractor fx(layout, features, l.clip.skeleton);
+      Corpus::ClipEntry e;
+      e.path = file;
+      e.fps = l.clip.motion.fps();
+      e.frames = static_cast<std::uint32_t>(l.clip.motion.frames());
+      if (spec.kind == SegmentSpec::Kind::table) {
+        for (const deepsig::SegmentRow& r : rows[file]) {
+          e.segments.push_back(deepsig::check_range(r, l.clip.motion.frames()));
+          e.labels.push_back(r.label);
+        }
+      } else {
+        e.segments = cut(l.clip.motion, fx.bound(), spec);
+        e.labels.assign(e.segments.size(), std::string());
+      }
+      fx.extract_all(l.clip.motion, e.segments, corpus.features);
+      corpus.clips.push_back(std::move(e));
+    } catch (const deepsig::error& err) {
+      progress.done(err.what());
+      ++corpus.failed;
+    }
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    progress.update("reading [" + std::to_string(i + 1) + "/" + std::to_string(files.size()) + "] " + file.string() + ": " +
+                        std::to_string(corpus.features.rows()) + " segments so far, " + format_seconds(elapsed),
+                    (i + 1) % 25 == 0 || i + 1 == files.size());
+  }
+  return corpus;
+}
+
+}  // namespace cli

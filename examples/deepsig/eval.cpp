@@ -1,0 +1,445 @@
+// `deepsig eval retrieval` and `deepsig eval correlation`: how good the signatures are, measured
+// on labelled data against the baselines a reviewer asks for (docs/evaluation.md).
+#include "cli.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <set>
+#include <thread>
+
+namespace cli {
+
+namespace {
+
+// The column names of a TSV's header line.
+std::vector<std::string> tsv_columns(const fs::path& path) {
+  const std::string text = deepsig::read_file(path);
+  std::size_t start = text.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0;
+  const std::size_t end = text.find_first_of("\r\n", start);
+  const std::string header = text.substr(start, end == std::string::npos ? std::string::npos : end - start);
+  std::vector<std::string> cols;
+  std::size_t at = 0;
+  for (;;) {
+    const std::size_t tab = header.find('\t', at);
+    std::string c = header.substr(at, tab == std::string::npos ? std::string::npos : tab - at);
+    while (!c.empty() && c.back() == ' ') c.pop_back();
+    while (!c.empty() && c.front() == ' ') c.erase(0, 1);
+    cols.push_back(c);
+    if (tab == std::string::npos) break;
+    at = tab + 1;
+  }
+  return cols;
+}
+
+bool has(const std::vector<std::string>& v, const std::string& s) { return std::find(v.begin(), v.end(), s) != v.end(); }
+
+// The evaluated set: segments with features, labels and groups.
+struct EvalSet {
+  deepsig::FeatureSet features;        // the model's features (resampled segments)
+  std::vector<std::vector<float>> raw; // per segment: frames x dims, the same features at 30 fps
+  std::size_t raw_dims = 0;
+  std::vector<int> labels;
+  std::vector<int> groups;
+  std::vector<std::string> label_names;
+  std::size_t clips = 0;
+  std::string protocol;
+};
+
+// The frame rate of the "raw frames" of the DTW baseline (see docs/evaluation.md).
+constexpr double kDtwFps = 30.0;
+
+// Appends one segment's features and its raw-frame sequence.
+void add_segment(EvalSet& set, deepsig::FeatureExtractor& fx, const deepsig::LayoutSpec& layout,
+                 const deepsig::FeatureSpec& spec, const deepsig::Skeleton& skeleton, const deepsig::Motion& m,
+                 deepsig::FrameRange r) {
+  const std::vector<std::span<float>> row = set.features.add_row();
+  fx.extract(m, r, row);
+  const double seconds = static_cast<double>(r.last - r.first) / m.fps();
+  deepsig::FeatureSpec raw_spec = spec;
+  raw_spec.frames = static_cast<std::uint32_t>((std::max)(2.0, std::round(seconds * kDtwFps) + 1.0));
+  deepsig::FeatureExtractor raw_fx(layout, raw_spec, skeleton);
+  std::vector<std::vector<float>> ch(raw_fx.channels());
+  std::vector<std::span<float>> spans;
+  for (std::size_t c = 0; c < ch.size(); ++c) {
+    ch[c].resize(raw_fx.input_size(c));
+    spans.emplace_back(ch[c]);
+  }
+  raw_fx.extract(m, r, spans);
+  std::size_t dims = 0;
+  for (std::size_t c = 0; c < ch.size(); ++c) dims += ch[c].size() / raw_spec.frames;
+  set.raw_dims = dims;
+  std::vector<float> seq;
+  seq.reserve(dims * raw_spec.frames);
+  for (std::size_t f = 0; f < raw_spec.frames; ++f) {
+    for (std::size_t c = 0; c < ch.size(); ++c) {
+      const std::size_t w = ch[c].size() / raw_spec.frames;
+      seq.insert(seq.end(), ch[c].begin() + static_cast<std::ptrdiff_t>(f * w),
+                 ch[c].begin() + static_cast<std::ptrdiff_t>((f + 1) * w));
+    }
+  }
+  set.raw.push_back(std::move(seq));
+}
+
+int label_id(EvalSet& set, const std::string& name) {
+  for (std::size_t i = 0; i < set.label_names.size(); ++i)
+    if (set.label_names[i] == name) return static_cast<int>(i);
+  set.label_names.push_back(name);
+  return static_cast<int>(set.label_names.size() - 1);
+}
+
+EvalSet build_eval_set(const fs::path& labels, const deepsig::Model& model, const std::optional<fs::path>& asf,
+                       double fps, Progress& progress) {
+  const std::vector<std::string> cols = tsv_columns(labels);
+  deepsig::SegmentTableOptions opt;
+  if (!has(cols, "file") && has(cols, "trial")) {
+    // The CMU mocap6 table names trials: ../../amc/<trial>.amc from labels/mocap6/.
+    opt.file_column = "trial";
+    opt.file_prefix = "../../amc/";
+    opt.file_suffix = ".amc";
+  }
+  if (!has(cols, "label") && has(cols, "class")) opt.label_column = "class";
+  const bool segments = has(cols, opt.start_column) && has(cols, opt.end_column);
+  const std::vector<deepsig::SegmentRow> rows = deepsig::read_segment_table(labels, opt);
+  EvalSet set;
+  set.features = deepsig::FeatureSet(model.input_sizes());
+  set.protocol = segments ? "automatic segments labelled by majority overlap, the query's own trial excluded"
+                          : "each clip one segment";
+  std::vector<fs::path> files;
+  for (const deepsig::SegmentRow& r : rows)
+    if (std::find(files.begin(), files.end(), r.file) == files.end()) files.push_back(r.file);
+  AsfCache cache;
+  for (std::size_t fi = 0; fi < files.size(); ++fi) {
+    const Loaded l = load_clip(files[fi], asf, fps, cache);
+    deepsig::FeatureExtractor fx(model.layout(), model.features(), l.clip.skeleton);
+    const deepsig::Motion& m = l.clip.motion;
+    if (!segments) {
+      for (const deepsig::SegmentRow& r : rows) {
+        if (r.file != files[fi]) continue;
+        add_segment(set, fx, model.layout(), model.features(), l.clip.skeleton, m, deepsig::check_range(r, m.frames()));
+        set.labels.push_back(label_id(set, r.label));
+        set.groups.push_back(static_cast<int>(set.groups.size()));
+      }
+    } else {
+      const std::vector<deepsig::FrameRange> cuts = cut(m, fx.bound(), SegmentSpec{});
+      for (const deepsig::FrameRange& c : cuts) {
+        // Majority overlap: the label covering most of the segment's frames.
+        std::string best;
+        std::uint32_t best_overlap = 0;
+        for (const deepsig::SegmentRow& r : rows) {
+          if (r.file != files[fi]) continue;
+          const deepsig::FrameRange rr = deepsig::check_range(r, m.frames());
+          const std::uint32_t lo = (std::max)(rr.first, c.first), hi = (std::min)(rr.last, c.last);
+          const std::uint32_t overlap = hi >= lo ? hi - lo + 1 : 0;
+          if (overlap > best_overlap) {
+            best_overlap = overlap;
+            best = r.label;
+          }
+        }
+        add_segment(set, fx, model.layout(), model.features(), l.clip.skeleton, m, c);
+        set.labels.push_back(best_overlap > 0 ? label_id(set, best) : -1);
+        set.groups.push_back(static_cast<int>(fi));
+      }
+    }
+    progress.update("eval: [" + std::to_string(fi + 1) + "/" + std::to_string(files.size()) + "] " + files[fi].string() +
+                        ", " + std::to_string(set.features.rows()) + " segments",
+                    fi + 1 == files.size());
+  }
+  set.clips = files.size();
+  return set;
+}
+
+// Pairwise distances of the DTW baseline: per-frame Euclidean cost on the standardized raw
+// frames, summed along the best path and divided by the two lengths (so long segments are not
+// penalized for their length). Symmetric; computed once per pair on `threads` threads.
+std::vector<double> dtw_matrix(const EvalSet& set, unsigned threads) {
+  const std::size_t n = set.raw.size(), d = set.raw_dims;
+  // Standardize every dimension over all frames of all segments.
+  std::vector<double> mean(d, 0.0), var(d, 0.0);
+  std::size_t frames = 0;
+  for (const auto& s : set.raw) {
+    for (std::size_t i = 0; i < s.size(); ++i) mean[i % d] += s[i];
+    frames += s.size() / d;
+  }
+  for (double& x : mean) x /= static_cast<double>(frames);
+  for (const auto& s : set.raw)
+    for (std::size_t i = 0; i < s.size(); ++i) var[i % d] += (s[i] - mean[i % d]) * (s[i] - mean[i % d]);
+  std::vector<std::vector<float>> z = set.raw;
+  for (auto& s : z)
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const double sd = std::sqrt(var[i % d] / static_cast<double>(frames));
+      s[i] = static_cast<float>(sd > 0 ? (s[i] - mean[i % d]) / sd : 0.0);
+    }
+  std::vector<double> out(n * n, 0.0);
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t i = next++; i < n; i = next++) {
+      for (std::size_t j = i + 1; j < n; ++j) {
+        const std::size_t a = z[i].size() / d, b = z[j].size() / d;
+        const deepsig::DtwResult r = deepsig::dtw_frames(z[i].data(), a, z[j].data(), b, d);
+        out[i * n + j] = out[j * n + i] = r.cost / static_cast<double>(a + b);
+      }
+    }
+  };
+  {
+    std::vector<std::jthread> pool;
+    for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
+  }
+  return out;
+}
+
+struct MethodScores {
+  std::string name;
+  deepsig::RetrievalScores scores;
+  double seconds = 0.0;
+};
+
+double since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+int eval_retrieval(const Args& a) {
+  const auto model_path = a.value("model");
+  const auto labels = a.value("labels");
+  if (!model_path || !labels) throw usage_error("eval retrieval needs --model MODEL and --labels LABELS.tsv");
+  const double fps = a.number("fps", 120.0, 1e-6, 1e6);
+  const unsigned hw = (std::max)(1u, std::thread::hardware_concurrency());
+  const auto threads = static_cast<unsigned>(a.count("threads", hw, 1, 1024));
+  const std::uint64_t seed = a.count("seed", 1, 0, ~std::size_t{0});
+  const bool json = a.flag("json");
+  const deepsig::Model model = deepsig::read_model(*model_path);
+  if (!model.trained()) throw input_error(*model_path + " is not a trained model");
+  Progress progress;
+  const std::optional<fs::path> asf = a.value("asf") ? std::optional<fs::path>(*a.value("asf")) : std::nullopt;
+  const EvalSet set = build_eval_set(*labels, model, asf, fps, progress);
+  const std::size_t n = set.features.rows();
+  if (n < 2) throw input_error(*labels + ": fewer than two segments to evaluate");
+  const auto views = set.features.views();
+
+  // Baselines are fitted on --fit DATA (auto segments) when given, else on the evaluated set.
+  deepsig::FeatureSet fit_set;
+  std::string fitted_on = "the evaluated set";
+  if (!a.values("fit").empty()) {
+    const SegmentSpec fit_spec = parse_segment_spec(a.value_or("segments", "auto"));
+    Corpus fit = build_corpus(a.values("fit"), fit_spec, model.layout(), model.features(), asf, fps, progress);
+    fit_set = std::move(fit.features);
+    fitted_on = std::to_string(fit_set.rows()) + " segments (" + fit_spec.describe() + ") of the --fit data";
+  }
+  const auto fit_views = fit_set.rows() > 0 ? fit_set.views() : views;
+
+  std::vector<MethodScores> methods;
+  auto timed = [&](const std::string& name, auto&& scores_fn) {
+    const auto t = std::chrono::steady_clock::now();
+    progress.update("eval: " + name + "...", false);
+    MethodScores m{name, scores_fn(), 0.0};
+    m.seconds = since(t);
+    methods.push_back(std::move(m));
+  };
+  const std::size_t bits = model.bits_per_channel();
+  timed("deep", [&] {
+    std::vector<std::uint32_t> w(n * model.words_per_signature());
+    model.encode(views, w);
+    return deepsig::evaluate_leave_one_out(n, deepsig::CodeHammingDistance{w, model.words_per_signature()}, set.labels,
+                                           set.groups, threads);
+  });
+  timed("simhash", [&] {
+    deepsig::SimHashCoder coder;
+    coder.fit(fit_views, bits, seed);
+    const std::vector<std::uint32_t> w = coder.encode(views);
+    return deepsig::evaluate_leave_one_out(n, deepsig::CodeHammingDistance{w, coder.words_per_code()}, set.labels,
+                                           set.groups, threads);
+  });
+  timed("pcasign", [&] {
+    deepsig::PcaSignCoder coder;
+    coder.fit(fit_views, bits);
+    const std::vector<std::uint32_t> w = coder.encode(views);
+    return deepsig::evaluate_leave_one_out(n, deepsig::CodeHammingDistance{w, coder.words_per_code()}, set.labels,
+                                           set.groups, threads);
+  });
+  timed("euclidean", [&] {
+    std::vector<deepsig::Standardizer> st;
+    for (std::size_t c = 0; c < model.channels(); ++c) st.push_back(model.standardizer(c));
+    const deepsig::Matrix<float> rows = deepsig::concatenate_channels(views, st);
+    return deepsig::evaluate_leave_one_out(n, deepsig::EuclideanDistance{rows.view()}, set.labels, set.groups, threads);
+  });
+  timed("dtw", [&] {
+    const std::vector<double> d = dtw_matrix(set, threads);
+    return deepsig::evaluate_leave_one_out(n, std::span<const double>(d), set.labels, set.groups, threads);
+  });
+  timed("random", [&] {
+    return deepsig::evaluate_leave_one_out(n, deepsig::random_distance(seed), set.labels, set.groups, threads);
+  });
+  progress.done("eval: " + std::to_string(n) + " segments of " + std::to_string(set.clips) + " clips, " +
+                std::to_string(set.label_names.size()) + " labels (" + set.protocol + "); baselines fitted on " +
+                fitted_on);
+
+  if (json) {
+    std::printf("{\"labels\": %s, \"model\": %s, \"features\": \"%s\", \"segments\": %zu, \"classes\": %zu, "
+                "\"protocol\": %s, \"methods\": [",
+                json_string(*labels).c_str(), json_string(*model_path).c_str(),
+                std::string(deepsig::feature_kind_name(model.features().kind)).c_str(), n, set.label_names.size(),
+                json_string(set.protocol).c_str());
+    for (std::size_t i = 0; i < methods.size(); ++i) {
+      const auto& m = methods[i];
+      std::printf("%s{\"name\": \"%s\", \"p_at_1\": %.6f, \"p_at_7\": %.6f, \"map\": %.6f, \"queries\": %zu, "
+                  "\"seconds\": %.3f}",
+                  i ? ", " : "", m.name.c_str(), m.scores.p_at_1, m.scores.p_at_7, m.scores.map, m.scores.queries,
+                  m.seconds);
+    }
+    std::printf("]}\n");
+  } else {
+    std::printf("%-10s %6s %6s %6s %8s %9s\n", "method", "P@1", "P@7", "mAP", "queries", "seconds");
+    for (const auto& m : methods) {
+      std::printf("%-10s %6.3f %6.3f %6.3f %8zu %9.2f\n", m.name.c_str(), m.scores.p_at_1, m.scores.p_at_7,
+                  m.scores.map, m.scores.queries, m.seconds);
+    }
+  }
+  return 0;
+}
+
+// Average ranks (ties share the mean rank), for Spearman's coefficient.
+std::vector<double> ranks(const std::vector<double>& v) {
+  std::vector<std::size_t> idx(v.size());
+  std::iota(idx.begin(), idx.end(), std::size_t{0});
+  std::sort(idx.begin(), idx.end(), [&](std::size_t x, std::size_t y) { return v[x] < v[y]; });
+  std::vector<double> r(v.size());
+  for (std::size_t i = 0; i < idx.size();) {
+    std::size_t j = i;
+    while (j < idx.size() && v[idx[j]] == v[idx[i]]) ++j;
+    const double mean_rank = 0.5 * static_cast<double>(i + j - 1) + 1.0;
+    for (std::size_t k = i; k < j; ++k) r[idx[k]] = mean_rank;
+    i = j;
+  }
+  return r;
+}
+
+double pearson(const std::vector<double>& x, const std::vector<double>& y) {
+  const double n = static_cast<double>(x.size());
+  double mx = 0, my = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    mx += x[i];
+    my += y[i];
+  }
+  mx /= n;
+  my /= n;
+  double sxy = 0, sxx = 0, syy = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sxy += (x[i] - mx) * (y[i] - my);
+    sxx += (x[i] - mx) * (x[i] - mx);
+    syy += (y[i] - my) * (y[i] - my);
+  }
+  return sxx > 0 && syy > 0 ? sxy / std::sqrt(sxx * syy) : 0.0;
+}
+
+int eval_correlation(const Args& a, const std::vector<std::string>& data) {
+  const auto model_path = a.value("model");
+  if (!model_path || data.empty()) throw usage_error("eval correlation needs --model MODEL and DATA");
+  const double fps = a.number("fps", 120.0, 1e-6, 1e6);
+  const std::size_t count = a.count("count", 2000, 2, 100000);
+  const std::uint64_t seed = a.count("seed", 1, 0, ~std::size_t{0});
+  const unsigned hw = (std::max)(1u, std::thread::hardware_concurrency());
+  const auto threads = static_cast<unsigned>(a.count("threads", hw, 1, 1024));
+  const bool json = a.flag("json");
+  const deepsig::Model model = deepsig::read_model(*model_path);
+  Progress progress;
+  Corpus corpus = build_corpus(data, SegmentSpec{}, model.layout(), model.features(), std::nullopt, fps, progress);
+  const std::size_t total = corpus.features.rows();
+  if (total < 2) throw input_error("fewer than two segments in DATA");
+  // A seeded sample of `count` segments (all of them if there are fewer).
+  std::vector<std::size_t> pick(total);
+  std::iota(pick.begin(), pick.end(), std::size_t{0});
+  deepsig::Rng rng(seed);
+  for (std::size_t i = total - 1; i > 0; --i) std::swap(pick[i], pick[rng.below(i + 1)]);
+  pick.resize((std::min)(count, total));
+  std::sort(pick.begin(), pick.end());
+  const std::size_t n = pick.size();
+  deepsig::FeatureSet sample(model.input_sizes());
+  for (const std::size_t p : pick) {
+    const auto row = sample.add_row();
+    for (std::size_t c = 0; c < model.channels(); ++c) {
+      const auto src = corpus.features.row(c, p);
+      std::copy(src.begin(), src.end(), row[c].begin());
+    }
+  }
+  const auto views = sample.views();
+  const std::size_t words = model.words_per_signature();
+  std::vector<std::uint32_t> sig(n * words);
+  model.encode(views, sig);
+  // Per-frame vectors of the standardized features: frames x (all channels' widths).
+  const std::size_t frames = model.features().frames;
+  std::vector<std::size_t> width(model.channels());
+  std::size_t dims = 0;
+  for (std::size_t c = 0; c < model.channels(); ++c) dims += width[c] = model.input_size(c) / frames;
+  std::vector<float> seq(n * frames * dims);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::size_t off = 0;
+    for (std::size_t c = 0; c < model.channels(); ++c) {
+      const auto row = views[c].row(i);
+      const auto& st = model.standardizer(c);
+      for (std::size_t f = 0; f < frames; ++f)
+        for (std::size_t k = 0; k < width[c]; ++k) {
+          const std::size_t col = f * width[c] + k;
+          seq[(i * frames + f) * dims + off + k] = (row[col] - st.mean()[col]) / st.stddev()[col];
+        }
+      off += width[c];
+    }
+  }
+  const std::size_t pairs = n * (n - 1) / 2;
+  std::vector<double> ham(pairs), dtw(pairs);
+  const std::size_t band = (std::max)(std::size_t{1}, frames / 10);
+  std::atomic<std::size_t> next{0};
+  const auto t0 = std::chrono::steady_clock::now();
+  auto work = [&] {
+    for (std::size_t i = next++; i < n; i = next++) {
+      std::size_t p = i * n - i * (i + 1) / 2;  // index of pair (i, i + 1)
+      for (std::size_t j = i + 1; j < n; ++j, ++p) {
+        int h = 0;
+        for (std::size_t w = 0; w < words; ++w) h += std::popcount(sig[i * words + w] ^ sig[j * words + w]);
+        ham[p] = h;
+        deepsig::DtwOptions o;
+        o.band = band;
+        dtw[p] = deepsig::dtw_frames(seq.data() + i * frames * dims, frames, seq.data() + j * frames * dims, frames, dims, o)
+                     .cost;
+      }
+    }
+  };
+  {
+    std::vector<std::jthread> pool;
+    for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
+  }
+  const double p = pearson(ham, dtw);
+  const double s = pearson(ranks(ham), ranks(dtw));
+  progress.done("eval correlation: " + std::to_string(n) + " segments (of " + std::to_string(total) + "), " +
+                std::to_string(pairs) + " pairs, DTW band " + std::to_string(band) + " frames, " +
+                format_seconds(since(t0)));
+  if (json) {
+    std::printf("{\"segments\": %zu, \"pairs\": %zu, \"pearson\": %.6f, \"spearman\": %.6f}\n", n, pairs, p, s);
+  } else {
+    std::printf("Pearson %.3f, Spearman %.3f between signature Hamming distance and DTW distance over %zu pairs of %zu "
+                "segments\n",
+                p, s, pairs, n);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int cmd_eval(const Args& a) {
+  if (a.positional.empty()) throw usage_error("eval needs 'retrieval' or 'correlation'");
+  const std::string what = a.positional[0];
+  if (what == "retrieval") {
+    if (a.positional.size() != 1) throw usage_error("eval retrieval takes no DATA (use --labels)");
+    return eval_retrieval(a);
+  }
+  if (what == "correlation") {
+    return eval_correlation(a, std::vector<std::string>(a.positional.begin() + 1, a.positional.end()));
+  }
+  throw usage_error("eval needs 'retrieval' or 'correlation', got '" + what + "'");
+}
+
+}  // namespace cli

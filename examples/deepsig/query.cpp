@@ -1,0 +1,179 @@
+// `deepsig query`: the segments of a database most like the segments of a file (paper 4.2).
+#include "cli.hpp"
+
+#include <charconv>
+#include <cstdio>
+
+namespace cli {
+
+namespace {
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t at = s.find(sep, start);
+    out.push_back(s.substr(start, at == std::string::npos ? std::string::npos : at - start));
+    if (at == std::string::npos) break;
+    start = at + 1;
+  }
+  return out;
+}
+
+std::string hex32(std::uint32_t v) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%08x", static_cast<unsigned>(v));
+  return buf;
+}
+
+// "A:B" (1-based, inclusive) as a 0-based range.
+deepsig::FrameRange parse_frames(const std::string& s, std::size_t frames, const std::string& file) {
+  const auto colon = s.find(':');
+  std::uint64_t a = 0, b = 0;
+  auto num = [](const std::string& t, std::uint64_t& v) {
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+    return r.ec == std::errc{} && r.ptr == t.data() + t.size();
+  };
+  if (colon == std::string::npos || !num(s.substr(0, colon), a) || !num(s.substr(colon + 1), b)) {
+    throw usage_error("--frames needs A:B (1-based frame numbers), got '" + s + "'");
+  }
+  if (a < 1 || b < a || b > frames) {
+    throw input_error("--frames " + s + " is not inside " + file + " (frames 1-" + std::to_string(frames) + ")");
+  }
+  return deepsig::FrameRange{static_cast<std::uint32_t>(a - 1), static_cast<std::uint32_t>(b - 1)};
+}
+
+}  // namespace
+
+int cmd_query(const Args& a) {
+  const auto db_path = a.value("db");
+  const auto model_path = a.value("model");
+  if (!db_path || !model_path) throw usage_error("query needs --db DB and --model MODEL");
+  if (a.positional.size() != 1) throw usage_error("query needs exactly one FILE");
+  const std::string file = a.positional[0];
+  const bool json = a.flag("json");
+  const std::size_t k = a.count("k", 7, 1, 1000000);
+  const double fps = a.number("fps", 120.0, 1e-6, 1e6);
+
+  const deepsig::Model model = deepsig::read_model(*model_path);
+  const deepsig::MotionDatabase db = deepsig::load_database(*db_path);
+  const std::uint32_t fp = deepsig::model_fingerprint(model);
+  const auto& mi = db.model_info();
+  if (mi.model_checksum != fp || mi.layout != model.layout().name ||
+      db.channels() != model.channels() || db.bits_per_channel() != model.bits_per_channel()) {
+    throw input_error(*db_path + " was indexed with another model (layout " + mi.layout + ", " + mi.features +
+                      " features, fingerprint " + hex32(mi.model_checksum) + "); " + *model_path + " is layout " +
+                      model.layout().name + ", " + std::string(deepsig::feature_kind_name(model.features().kind)) +
+                      " features, fingerprint " + hex32(fp));
+  }
+
+  deepsig::QueryOptions q;
+  if (const auto ch = a.value("channels")) {
+    q.channel_mask = 0;
+    for (const std::string& name : split(*ch, ',')) {
+      const std::size_t c = model.layout().find_channel(name);
+      if (c == model.channels()) {
+        std::string known;
+        for (const auto& x : model.layout().channels) {
+          if (!known.empty()) known += ", ";
+          known += x.name;
+        }
+        throw input_error("--channels: no channel '" + name + "' in layout " + model.layout().name + " (channels: " +
+                          known + ")");
+      }
+      q.channel_mask |= std::uint64_t{1} << c;
+    }
+  }
+  if (const auto w = a.value("weights")) {
+    for (const std::string& t : split(*w, ',')) {
+      char* end = nullptr;
+      const double x = std::strtod(t.c_str(), &end);
+      if (t.empty() || *end != '\0' || !(x >= 0.0 && x < 1e9)) {
+        throw input_error("--weights needs non-negative numbers, got '" + t + "'");
+      }
+      q.weights.push_back(x);
+    }
+    if (q.weights.size() != model.channels()) {
+      throw input_error("--weights needs " + std::to_string(model.channels()) + " numbers (one per channel), got " +
+                        std::to_string(q.weights.size()));
+    }
+  }
+  const bool use_radius = a.value("radius").has_value();
+  const double radius = a.number("radius", 0.0, 0.0, 1e12);
+
+  AsfCache cache;
+  const std::optional<fs::path> asf = a.value("asf") ? std::optional<fs::path>(*a.value("asf")) : std::nullopt;
+  const Loaded l = load_clip(file, asf, fps, cache);
+  deepsig::FeatureExtractor fx(model.layout(), model.features(), l.clip.skeleton);
+  std::vector<deepsig::FrameRange> ranges;
+  if (const auto fr = a.value("frames")) {
+    ranges.push_back(parse_frames(*fr, l.clip.motion.frames(), file));
+  } else {
+    const SegmentSpec spec = parse_segment_spec(a.value_or("segments", "auto"));
+    if (spec.kind == SegmentSpec::Kind::table) throw usage_error("query --segments must be auto, clip or windows");
+    ranges = cut(l.clip.motion, fx.bound(), spec);
+    if (ranges.empty()) ranges = deepsig::whole_clip(l.clip.motion.frames());
+  }
+  if (ranges.empty()) throw input_error(file + " has no frames");
+  deepsig::FeatureSet set(fx.input_sizes());
+  fx.extract_all(l.clip.motion, ranges, set);
+  const std::size_t words = model.words_per_signature();
+  std::vector<std::uint32_t> sigs(ranges.size() * words);
+  const auto views = set.views();
+  model.encode(views, sigs);
+
+  std::string out_json = "{\"file\": " + json_string(file) + ", \"queries\": [";
+  std::string all_results;
+  for (std::size_t s = 0; s < ranges.size(); ++s) {
+    const std::span<const std::uint32_t> query(sigs.data() + s * words, words);
+    const std::vector<deepsig::Neighbor> hits = use_radius ? db.radius(query, radius, q) : db.knn(query, k, q);
+    const std::size_t shown = use_radius && a.value("k") ? (std::min)(hits.size(), k) : hits.size();
+    if (json) {
+      out_json += std::string(s ? ", " : "") + "{\"start_frame\": " + std::to_string(ranges[s].first + 1) +
+                  ", \"end_frame\": " + std::to_string(ranges[s].last + 1) + ", \"signature\": \"";
+      for (std::size_t w = words; w-- > 0;) out_json += hex32(sigs[s * words + w]);
+      out_json += "\", \"results\": [";
+    } else {
+      std::printf("%squery %s frames %u-%u (segment %zu of %zu): %zu results", s ? "\n" : "", file.c_str(),
+                  ranges[s].first + 1, ranges[s].last + 1, s + 1, ranges.size(), shown);
+      if (use_radius) std::printf(" within distance %g", radius);
+      std::printf("\n");
+      std::printf("%4s %8s ", "rank", "distance");
+      for (const auto& ch : model.layout().channels) std::printf(" %9.9s", ch.name.c_str());
+      std::printf("  %s\n", "clip frames");
+    }
+    for (std::size_t r = 0; r < shown; ++r) {
+      const deepsig::SegmentInfo seg = db.segment(hits[r].id);
+      const std::vector<std::uint32_t> cd = db.channel_distances(query, hits[r].id);
+      const std::string& clip = db.clip(seg.clip).path;
+      if (json) {
+        std::string item = "{\"rank\": " + std::to_string(r + 1) + ", \"distance\": ";
+        char num[64];
+        std::snprintf(num, sizeof num, "%.17g", hits[r].distance);
+        item += num;
+        item += ", \"channel_distances\": [";
+        for (std::size_t c = 0; c < cd.size(); ++c) {
+          if (c != 0) item += ", ";
+          item += std::to_string(cd[c]);
+        }
+        item += "], \"clip\": " + json_string(clip) + ", \"start_frame\": " + std::to_string(seg.first + 1) +
+                ", \"end_frame\": " + std::to_string(seg.last + 1) + ", \"segment\": " + std::to_string(hits[r].id);
+        if (r != 0) out_json += ", ";
+        out_json += item;
+        out_json += "}";
+        if (!all_results.empty()) all_results += ", ";
+        all_results += item;
+        all_results += ", \"query\": " + std::to_string(s) + "}";
+      } else {
+        std::printf("%4zu %8.6g ", r + 1, hits[r].distance);
+        for (const std::uint32_t d : cd) std::printf(" %9u", d);
+        std::printf("  %s %u-%u\n", clip.c_str(), seg.first + 1, seg.last + 1);
+      }
+    }
+    if (json) out_json += "]}";
+  }
+  if (json) std::printf("%s], \"results\": [%s]}\n", out_json.c_str(), all_results.c_str());
+  return 0;
+}
+
+}  // namespace cli

@@ -1,0 +1,251 @@
+// deepsig: implementation of features/features.hpp. Include features/features.hpp instead.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include "deepsig/features/features.hpp"
+#include "deepsig/motion/convert.hpp"  // detail::continuous_euler, detail::unwrap_degrees
+
+DEEPSIG_BEGIN_NAMESPACE
+
+inline std::size_t channel_width(const LayoutSpec& layout, FeatureKind kind, std::size_t c) {
+  DEEPSIG_ASSERT(c < layout.channels.size());
+  return kind == FeatureKind::angles ? layout.channels[c].dofs.size() : 3 * layout.channels[c].joints.size();
+}
+
+inline std::size_t channel_input_size(const LayoutSpec& layout, const FeatureSpec& spec, std::size_t c) {
+  return channel_width(layout, spec.kind, c) * spec.frames;
+}
+
+inline double skeleton_size(const Skeleton& s) {
+  if (s.joint_count() == 0) return 1.0;
+  const std::vector<double> zero(s.dof_count(), 0.0);
+  const std::vector<JointTransform> t = forward_kinematics(s, zero);
+  double lo = t[0].position.y, hi = lo, reach = 0.0;
+  for (const JointTransform& j : t) {
+    lo = (std::min)(lo, j.position.y);
+    hi = (std::max)(hi, j.position.y);
+    reach = (std::max)(reach, norm(j.position - t[0].position));
+  }
+  // A rest pose whose height is tiny next to its reach is lying flat: use the reach.
+  if (hi - lo > 0.25 * reach && hi - lo > 0.0) return hi - lo;
+  return reach > 0.0 ? reach : 1.0;
+}
+
+inline std::vector<std::span<float>> FeatureSet::add_row() {
+  std::vector<std::span<float>> out(sizes_.size());
+  for (std::size_t c = 0; c < sizes_.size(); ++c) {
+    data_[c].resize(data_[c].size() + sizes_[c], 0.0f);
+    out[c] = std::span<float>(data_[c].data() + rows_ * sizes_[c], sizes_[c]);
+  }
+  ++rows_;
+  return out;
+}
+
+inline void FeatureSet::pop_row() noexcept {
+  if (rows_ == 0) return;
+  --rows_;
+  for (std::size_t c = 0; c < sizes_.size(); ++c) data_[c].resize(rows_ * sizes_[c]);
+}
+
+inline std::vector<MatrixView<const float>> FeatureSet::views() const {
+  std::vector<MatrixView<const float>> v;
+  v.reserve(sizes_.size());
+  for (std::size_t c = 0; c < sizes_.size(); ++c) v.push_back(view(c));
+  return v;
+}
+
+inline void FeatureSet::reserve(std::size_t rows) {
+  for (std::size_t c = 0; c < sizes_.size(); ++c) data_[c].reserve(rows * sizes_[c]);
+}
+
+inline void FeatureSet::append(const FeatureSet& other) {
+  if (other.sizes_ != sizes_) throw error("feature sets of different channel widths cannot be joined");
+  for (std::size_t c = 0; c < sizes_.size(); ++c) data_[c].insert(data_[c].end(), other.data_[c].begin(), other.data_[c].end());
+  rows_ += other.rows_;
+}
+
+namespace detail {
+// Yaw (degrees, about +y) of a rotation's rest frame: the horizontal projection of its x axis
+// plus that of its z axis turned by 90 degrees. For a pure yaw Ry(a) both are (cos a, 0, -sin a),
+// so this is exact there, and it stays defined when one of the axes is vertical.
+inline double heading_degrees(const Mat3& r) noexcept {
+  const double hx = r(0, 0) + r(2, 2);
+  const double hz = r(2, 0) - r(0, 2);
+  if (hx == 0.0 && hz == 0.0) return 0.0;
+  return std::atan2(-hz, hx) * kRadToDeg;
+}
+}  // namespace detail
+
+inline FeatureExtractor::FeatureExtractor(const LayoutSpec& layout, const FeatureSpec& spec, const Skeleton& skeleton)
+    : skeleton_(&skeleton), spec_(spec), bound_(layout, skeleton, spec.kind == FeatureKind::positions) {
+  if (spec.frames == 0) throw error("features: a segment needs at least one resampled frame");
+  if (spec.kind != FeatureKind::angles && spec.kind != FeatureKind::positions) throw error("features: unknown feature kind");
+  for (std::size_t c = 0; c < layout.channels.size(); ++c) widths_.push_back(channel_width(layout, spec.kind, c));
+  size_ = skeleton_size(skeleton);
+  fk_.resize(skeleton.joint_count());
+}
+
+inline std::vector<std::size_t> FeatureExtractor::input_sizes() const {
+  std::vector<std::size_t> s;
+  for (std::size_t c = 0; c < widths_.size(); ++c) s.push_back(input_size(c));
+  return s;
+}
+
+// One raw frame's channel values (all channels back to back, into scratch_b_), relocated by `turn` about the
+// segment's `origin` (the first frame's root position, or its root translation DOFs for angles),
+// angles unwrapped against prev_ (the previous raw frame's values), which it then updates.
+inline void FeatureExtractor::raw_frame(const Motion& m, std::size_t f, const Mat3& turn, Vec3 origin) {
+  const std::span<const double> frame = m.frame(f);
+  for (const double v : frame) {
+    if (!std::isfinite(v)) throw error("features: frame " + std::to_string(f + 1) + " has a value that is not finite");
+  }
+  std::vector<double>& out = scratch_b_;
+  out.clear();
+  const double inv = 1.0 / size_;
+  if (spec_.kind == FeatureKind::positions) {
+    forward_kinematics(*skeleton_, frame, std::span<JointTransform>(fk_));
+    const Vec3 root = fk_[0].position;
+    for (std::size_t c = 0; c < widths_.size(); ++c) {
+      for (const std::uint32_t j : bound_.channel_joints(c)) {
+        const Vec3 v = turn * (j == 0 ? root - origin : fk_[j].position - root) * inv;
+        out.push_back(v.x);
+        out.push_back(v.y);
+        out.push_back(v.z);
+      }
+    }
+    return;
+  }
+  // Angles: the root's translation relative to the origin, turned; its rotation turned and
+  // re-expressed as a continuous Euler triple in the root's own DOF order.
+  const Joint& root = skeleton_->joint(0);
+  const Vec3 t = turn * (local_translation(root, frame) - origin) * inv;
+  std::array<double, 6> root_values{};
+  for (std::uint8_t k = 0; k < root.dof_count; ++k) root_values[k] = frame[root.first_dof + k];
+  for (std::uint8_t k = 0; k < root.dof_count; ++k)
+    if (!is_rotation(root.dofs[k])) root_values[k] = t[static_cast<int>(dof_axis(root.dofs[k]))];
+  if (root.rotation_count == 3) {
+    const Mat3 r = turn * local_rotation(root, frame);
+    const Mat3 mrot = root.axis_degrees == Vec3{} ? r : root.axis.transposed() * r * root.axis;
+    std::array<Axis, 3> axes{};
+    for (std::size_t i = 0; i < 3; ++i) axes[i] = dof_axis(root.dofs[root.rotation_order[i]]);
+    prev_root_euler_ = detail::continuous_euler(mrot, axes, prev_root_euler_);
+    for (std::size_t i = 0; i < 3; ++i) root_values[root.rotation_order[i]] = prev_root_euler_[i];
+  }
+  std::size_t p = 0;
+  for (std::size_t c = 0; c < widths_.size(); ++c) {
+    for (const std::uint32_t d : bound_.channel_dofs(c)) {
+      double v = 0.0;
+      const DofKind kind = skeleton_->dof_kind(d);
+      if (skeleton_->dof_joint(d) == 0) {
+        v = root_values[d - root.first_dof];
+      } else if (is_rotation(kind)) {
+        v = detail::unwrap_degrees(frame[d], prev_[p]);
+      } else {
+        v = frame[d] * inv;
+      }
+      prev_[p++] = v;
+      out.push_back(v);
+    }
+  }
+}
+
+inline void FeatureExtractor::extract(const Motion& m, FrameRange range, std::span<const std::span<float>> out) {
+  if (m.dofs() != skeleton_->dof_count()) {
+    throw error("features: the motion has " + std::to_string(m.dofs()) + " values per frame, the skeleton " +
+                std::to_string(skeleton_->dof_count()));
+  }
+  if (range.first > range.last || range.last >= m.frames()) {
+    throw error("features: frames " + std::to_string(range.first + 1) + "-" + std::to_string(range.last + 1) +
+                " are not inside the clip's " + std::to_string(m.frames()) + " frames");
+  }
+  DEEPSIG_ASSERT(out.size() == widths_.size());
+  for (std::size_t c = 0; c < widths_.size(); ++c) {
+    if (out[c].size() != input_size(c)) throw error("features: output buffer of channel " + std::to_string(c) + " has the wrong size");
+  }
+  // Relocation from the first frame: its heading and root position.
+  const std::span<const double> first = m.frame(range.first);
+  const Joint& root = skeleton_->joint(0);
+  const Mat3 turn = rotation(Axis::y, -detail::heading_degrees(local_rotation(root, first)));
+  Vec3 origin;
+  if (spec_.kind == FeatureKind::positions) {
+    forward_kinematics(*skeleton_, first, std::span<JointTransform>(fk_));
+    origin = fk_[0].position;
+  } else {
+    origin = local_translation(root, first);
+    // Continuity starts from the first frame's own values.
+    std::size_t total = 0;
+    for (const std::size_t w : widths_) total += w;
+    prev_.assign(total, 0.0);
+    std::size_t p = 0;
+    for (std::size_t c = 0; c < widths_.size(); ++c)
+      for (const std::uint32_t d : bound_.channel_dofs(c)) prev_[p++] = first[d];
+    // The turned root rotation continues from the principal Euler triple of the turned first
+    // frame, which is the same wherever the clip was in the room (the raw values are not).
+    if (root.rotation_count == 3) {
+      const Mat3 r = turn * local_rotation(root, first);
+      const Mat3 mrot = root.axis_degrees == Vec3{} ? r : root.axis.transposed() * r * root.axis;
+      std::array<Axis, 3> axes{};
+      for (std::size_t i = 0; i < 3; ++i) axes[i] = dof_axis(root.dofs[root.rotation_order[i]]);
+      prev_root_euler_ = to_euler(mrot, axes);
+    }
+  }
+
+  // Resample: output frame k at raw time first + k * span / (frames - 1), linear between the
+  // raw frames i0 = floor and i0 + 1. Raw frames are visited in increasing order, each once.
+  const std::size_t frames = spec_.frames;
+  const double span = static_cast<double>(range.last - range.first);
+  std::size_t have_a = SIZE_MAX, have_b = SIZE_MAX;  // raw frames held in scratch_a_ / scratch_b_
+  for (std::size_t k = 0; k < frames; ++k) {
+    const double t = frames == 1 ? 0.0 : span * static_cast<double>(k) / static_cast<double>(frames - 1);
+    std::size_t i0 = range.first + static_cast<std::size_t>(std::floor(t));
+    if (i0 > range.last) i0 = range.last;
+    const double frac = (std::min)(1.0, t - static_cast<double>(i0 - range.first));
+    const std::size_t i1 = (std::min)(i0 + 1, static_cast<std::size_t>(range.last));
+    // Bring raw frames i0 and i1 into (a, b).
+    if (have_a != i0) {
+      if (have_b == i0) {
+        std::swap(scratch_a_, scratch_b_);
+        have_a = i0;
+        have_b = SIZE_MAX;
+      } else {
+        raw_frame(m, i0, turn, origin);
+        std::swap(scratch_a_, scratch_b_);
+        have_a = i0;
+        have_b = SIZE_MAX;
+      }
+    }
+    if (i1 != i0 && have_b != i1) {
+      raw_frame(m, i1, turn, origin);
+      have_b = i1;
+    }
+    const std::vector<double>& a = scratch_a_;
+    const std::vector<double>& b = i1 != i0 ? scratch_b_ : scratch_a_;
+    std::size_t p = 0;
+    for (std::size_t c = 0; c < widths_.size(); ++c) {
+      float* dst = out[c].data() + k * widths_[c];
+      for (std::size_t i = 0; i < widths_[c]; ++i, ++p) {
+        dst[i] = static_cast<float>(a[p] + frac * (b[p] - a[p]));
+      }
+    }
+  }
+}
+
+inline void FeatureExtractor::extract_all(const Motion& m, std::span<const FrameRange> ranges, FeatureSet& set) {
+  if (set.channels() != widths_.size()) throw error("features: the feature set has the wrong number of channels");
+  for (std::size_t c = 0; c < widths_.size(); ++c) {
+    if (set.input_size(c) != input_size(c)) throw error("features: the feature set has the wrong channel widths");
+  }
+  for (const FrameRange& r : ranges) {
+    const std::vector<std::span<float>> row = set.add_row();
+    try {
+      extract(m, r, row);
+    } catch (...) {
+      set.pop_row();
+      throw;
+    }
+  }
+}
+
+DEEPSIG_END_NAMESPACE

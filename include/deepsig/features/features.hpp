@@ -1,0 +1,156 @@
+// deepsig: segment features, the vectors the channel encoders see (Wang & Neff 2015, section 3.4).
+//
+// A segment (frames [first, last] of a clip) becomes one vector per body channel by the paper's
+// three steps:
+//   * spatial relocation: the segment starts at the origin, facing a fixed direction. The
+//     heading of the first frame is the yaw of the root's rest frame, taken from the horizontal
+//     projections of its x and z axes together (so it stays defined when the body lies on its
+//     back or side); every later frame is turned by the same yaw and the root's path is taken
+//     relative to the first frame. The vertical axis is y, as in CMU/HDM05 ASF files and BVH.
+//   * resampling to `frames` frames (50 in the paper): frame k sits at time
+//     first + k (last - first) / (frames - 1) and is interpolated linearly between the two raw
+//     frames around it. Angles are unwrapped first (a DOF that goes 179 -> -179 moves 2
+//     degrees, not 358) and root rotations are re-expressed as continuous Euler triples, so
+//     interpolation never jumps at +-180 degrees.
+//   * channel separation and temporal unfolding: channel c's vector is frame 0's channel
+//     values, then frame 1's, ... (frames x width(c) values).
+//
+// Two kinds (FeatureKind), chosen per model and stored in the model file:
+//   * `angles`, the paper's: the layout's channel DOFs. Root translations become the path
+//     relative to the first frame, turned by the first frame's heading and divided by the
+//     skeleton's size; the root's rotation DOFs become the Euler angles of its turned rotation.
+//     Width of channel c: its DOF count (7, 7, 4, 4, 15 for CmuLayout).
+//   * `positions`, beyond the paper: each channel's joints (LayoutSpec joints) from forward
+//     kinematics: the skeleton's root joint as the path relative to the first frame, every
+//     other joint relative to the root of its own frame; all turned by the first frame's
+//     heading and divided by the skeleton's size, so tall and short actors compare. Width: 3 per
+//     joint (12, 12, 12, 12, 15 for CmuLayout).
+// The size of a skeleton (skeleton_size) is the height of its rest pose: the vertical extent of
+// its joints with every DOF at zero (for CMU ASF files and BVH T-poses, feet to head).
+//
+// Standardization (per column mean and deviation) is not done here: it belongs to the model,
+// which fits it at training time (learn/standardize.hpp).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "deepsig/config.hpp"
+#include "deepsig/error.hpp"
+#include "deepsig/math/matrix.hpp"
+#include "deepsig/motion/fk.hpp"
+#include "deepsig/motion/frame_range.hpp"
+#include "deepsig/motion/layout_spec.hpp"
+#include "deepsig/motion/motion.hpp"
+#include "deepsig/motion/skeleton.hpp"
+
+DEEPSIG_BEGIN_NAMESPACE
+
+/// What a channel vector holds (see the header comment).
+enum class FeatureKind : std::uint8_t { angles = 1, positions = 2 };
+
+/// "angles" or "positions".
+[[nodiscard]] constexpr std::string_view feature_kind_name(FeatureKind k) noexcept {
+  return k == FeatureKind::angles ? "angles" : k == FeatureKind::positions ? "positions" : "unknown";
+}
+/// The kind called `name`, or nullopt.
+[[nodiscard]] constexpr std::optional<FeatureKind> parse_feature_kind(std::string_view name) noexcept {
+  if (name == "angles") return FeatureKind::angles;
+  if (name == "positions") return FeatureKind::positions;
+  return std::nullopt;
+}
+
+/// How segments become vectors: the kind and the number of resampled frames.
+struct FeatureSpec {
+  FeatureKind kind = FeatureKind::angles;
+  std::uint32_t frames = 50;  ///< paper section 4.1: segments "subsampled to 50 frames"
+  friend bool operator==(const FeatureSpec&, const FeatureSpec&) = default;
+};
+
+/// Values per frame of channel c: its DOF count (angles) or 3 per joint (positions).
+[[nodiscard]] std::size_t channel_width(const LayoutSpec& layout, FeatureKind kind, std::size_t c);
+/// Values of channel c's unfolded vector: frames * channel_width.
+[[nodiscard]] std::size_t channel_input_size(const LayoutSpec& layout, const FeatureSpec& spec, std::size_t c);
+
+/// The height of a skeleton's rest pose (every DOF zero): the vertical (y) extent of its joint
+/// positions. Falls back to the largest distance of a joint from the root when the pose is flat,
+/// and to 1 for a skeleton that is a single point. O(joints).
+[[nodiscard]] double skeleton_size(const Skeleton& s);
+
+/// Feature vectors of many segments: one row-major matrix per channel, one row per segment,
+/// rows in the order they were added. The views are valid until the next add.
+class FeatureSet {
+ public:
+  FeatureSet() = default;
+  /// An empty set with these channel widths (values per row).
+  explicit FeatureSet(std::vector<std::size_t> input_sizes) : sizes_(std::move(input_sizes)), data_(sizes_.size()) {}
+
+  [[nodiscard]] std::size_t rows() const noexcept { return rows_; }
+  [[nodiscard]] std::size_t channels() const noexcept { return sizes_.size(); }
+  [[nodiscard]] std::size_t input_size(std::size_t c) const noexcept { return sizes_[c]; }
+  /// Appends one zero row to every channel and returns spans over the new rows.
+  std::vector<std::span<float>> add_row();
+  /// Drops the last row (for a segment whose features could not be computed).
+  void pop_row() noexcept;
+  /// Row r of channel c.
+  [[nodiscard]] std::span<const float> row(std::size_t c, std::size_t r) const noexcept {
+    return {data_[c].data() + r * sizes_[c], sizes_[c]};
+  }
+  /// Channel c as a rows() x input_size(c) view.
+  [[nodiscard]] MatrixView<const float> view(std::size_t c) const noexcept {
+    return MatrixView<const float>(data_[c].data(), rows_, sizes_[c], sizes_[c]);
+  }
+  /// All channels' views.
+  [[nodiscard]] std::vector<MatrixView<const float>> views() const;
+  void reserve(std::size_t rows);
+  /// Appends every row of `other` (same channel widths, else deepsig::error).
+  void append(const FeatureSet& other);
+
+ private:
+  std::vector<std::size_t> sizes_;
+  std::vector<std::vector<float>> data_;
+  std::size_t rows_ = 0;
+};
+
+/// Computes segment features for one skeleton. Binds the layout once (throws skeleton_error
+/// naming every bone or joint the skeleton lacks), then extracts any number of segments of
+/// motions of that skeleton. Not thread-safe (keeps scratch buffers); use one per thread.
+class FeatureExtractor {
+ public:
+  FeatureExtractor(const LayoutSpec& layout, const FeatureSpec& spec, const Skeleton& skeleton);
+
+  [[nodiscard]] const FeatureSpec& spec() const noexcept { return spec_; }
+  [[nodiscard]] std::size_t channels() const noexcept { return widths_.size(); }
+  [[nodiscard]] std::size_t input_size(std::size_t c) const noexcept { return widths_[c] * spec_.frames; }
+  [[nodiscard]] std::vector<std::size_t> input_sizes() const;
+  [[nodiscard]] const BoundLayout& bound() const noexcept { return bound_; }
+
+  /// Writes the features of frames `range` of `m` into out[c] (input_size(c) floats each).
+  /// Throws deepsig::error if the range is empty or outside the motion, if m does not have the
+  /// skeleton's DOF count, or if a value is not finite. Allocates only on first use.
+  void extract(const Motion& m, FrameRange range, std::span<const std::span<float>> out);
+  /// Appends the features of every range to `set` (whose widths must be input_sizes()).
+  void extract_all(const Motion& m, std::span<const FrameRange> ranges, FeatureSet& set);
+
+ private:
+  void raw_frame(const Motion& m, std::size_t f, const Mat3& turn, Vec3 origin);
+
+  const Skeleton* skeleton_;
+  FeatureSpec spec_;
+  BoundLayout bound_;
+  std::vector<std::size_t> widths_;
+  double size_ = 1.0;
+  std::vector<JointTransform> fk_;
+  std::vector<double> scratch_a_, scratch_b_, prev_;
+  std::array<double, 3> prev_root_euler_{};
+};
+
+DEEPSIG_END_NAMESPACE
+
+#include "deepsig/features/detail/features_impl.hpp"

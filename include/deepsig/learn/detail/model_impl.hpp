@@ -1,0 +1,419 @@
+// deepsig: implementation of learn/model.hpp. Include learn/model.hpp instead.
+#pragma once
+
+#include <cmath>
+#include <utility>
+
+#include "deepsig/learn/detail/train_channels.hpp"
+#include "deepsig/learn/model.hpp"
+
+DEEPSIG_BEGIN_NAMESPACE
+
+inline Model::Model(LayoutSpec layout, FeatureSpec features, std::vector<std::size_t> layers)
+    : layout_(std::move(layout)), features_(features), layers_(std::move(layers)) {
+  layout_.validate();
+  if (layers_.empty()) throw error("model: needs at least one layer");
+  for (const std::size_t h : layers_)
+    if (h == 0) throw error("model: every layer needs at least one hidden unit");
+  if (features_.frames == 0) throw error("model: segments need at least one frame");
+  if (features_.kind != FeatureKind::angles && features_.kind != FeatureKind::positions) {
+    throw error("model: unknown feature kind");
+  }
+  if (features_.kind == FeatureKind::positions && !layout_.has_joints()) {
+    throw error("model: layout '" + layout_.name + "' lists no joints, so it cannot use positions features");
+  }
+  for (std::size_t c = 0; c < layout_.channels.size(); ++c) {
+    const std::size_t n = channel_input_size(layout_, features_, c);
+    standardizers_.emplace_back(n);
+    stacks_.emplace_back(n, std::span<const std::size_t>(layers_));
+  }
+  repack();
+}
+
+inline std::vector<std::size_t> Model::input_sizes() const {
+  std::vector<std::size_t> s;
+  for (const RbmStack& st : stacks_) s.push_back(st.input_size());
+  return s;
+}
+
+inline std::string Model::layers_string() const {
+  std::string s;
+  for (std::size_t i = 0; i < layers_.size(); ++i) {
+    if (i != 0) s += '-';
+    s += std::to_string(layers_[i]);
+  }
+  return s;
+}
+
+inline void Model::repack() {
+  packed_.assign(stacks_.size(), {});
+  for (std::size_t c = 0; c < stacks_.size(); ++c) {
+    const RbmStack& st = stacks_[c];
+    packed_[c].resize(st.layer_count());
+    packed_[c][0].pack(st.bottom().weights());
+    for (std::size_t l = 1; l < st.layer_count(); ++l) packed_[c][l].pack(st.upper(l).weights());
+  }
+}
+
+inline void Model::set_channel(std::size_t c, Standardizer st, RbmStack stack) {
+  if (c >= stacks_.size()) throw error("model: no channel " + std::to_string(c));
+  if (st.size() != stacks_[c].input_size() || stack.input_size() != stacks_[c].input_size() ||
+      stack.layer_count() != layers_.size()) {
+    throw error("model: channel " + std::to_string(c) + " parameters have the wrong shape");
+  }
+  for (std::size_t l = 0; l < layers_.size(); ++l) {
+    if (stack.hidden_size(l) != layers_[l]) throw error("model: channel " + std::to_string(c) + " layer sizes differ");
+  }
+  standardizers_[c] = std::move(st);
+  stacks_[c] = std::move(stack);
+  packed_.resize(stacks_.size());
+  packed_[c].resize(stacks_[c].layer_count());
+  packed_[c][0].pack(stacks_[c].bottom().weights());
+  for (std::size_t l = 1; l < stacks_[c].layer_count(); ++l) packed_[c][l].pack(stacks_[c].upper(l).weights());
+}
+
+inline EncoderTrainReport Model::train(std::span<const MatrixView<const float>> data, const EncoderTrainOptions& options,
+                                       const ProgressCallback& progress) {
+  const std::size_t channels = stacks_.size();
+  if (data.size() != channels) {
+    throw training_error("model: " + std::to_string(data.size()) + " channels of training data, the model has " +
+                         std::to_string(channels));
+  }
+  if (channels == 0) throw training_error("model: no channels");
+  const std::size_t n = data[0].rows();
+  if (n == 0) throw training_error("model: no training segments");
+  for (std::size_t c = 0; c < channels; ++c) {
+    const std::string& name = layout_.channels[c].name;
+    if (data[c].cols() != input_size(c)) {
+      throw training_error("channel '" + name + "': training data has " + std::to_string(data[c].cols()) +
+                           " columns, expected " + std::to_string(input_size(c)));
+    }
+    if (data[c].rows() != n) {
+      throw training_error("channel '" + name + "': " + std::to_string(data[c].rows()) + " segments, channel '" +
+                           layout_.channels[0].name + "' has " + std::to_string(n));
+    }
+  }
+  // Train into copies: an exception leaves the model as it was.
+  std::vector<Standardizer> st = standardizers_;
+  std::vector<RbmStack> stacks = stacks_;
+  const std::vector<StackTrainReport> reports =
+      detail::train_channels(channels, options.threads, progress, [&](std::size_t c, const ProgressCallback& serialized) {
+        Matrix<float> standardized(n, input_size(c));
+        st[c].fit(data[c]);
+        st[c].apply(data[c], standardized.view());
+        Rng rng(derive_seed(options.seed, c));
+        const std::string name = "channel '" + layout_.channels[c].name + "'";
+        StackTrainReport r = stacks[c].train(standardized.view(), options.layers, rng, c, name, serialized);
+        if (r.stopped || options.finetune.epochs == 0) return r;
+        // Beyond the paper: fine-tune the unrolled stack as an autoencoder (learn/finetune.hpp).
+        // Its epochs are reported as layer `layers_.size()` of the channel.
+        const std::size_t ft_layer = layers_.size();
+        const FinetuneReport ft = finetune_autoencoder(
+            stacks[c], standardized.view(), options.finetune, rng, [&](std::uint32_t epoch, double loss) {
+              EpochStats s;
+              s.channel = c;
+              s.layer = ft_layer;
+              s.epoch = epoch;
+              s.epochs = options.finetune.epochs;
+              s.reconstruction_error = loss;
+              r.epochs.push_back(s);
+              return serialized(s);
+            });
+        r.stopped = r.stopped || ft.stopped;
+        return r;
+      });
+  standardizers_ = std::move(st);
+  stacks_ = std::move(stacks);
+  options_ = options;
+  repack();
+  EncoderTrainReport report;
+  for (const auto& r : reports) {
+    report.epochs.insert(report.epochs.end(), r.epochs.begin(), r.epochs.end());
+    report.stopped = report.stopped || r.stopped;
+  }
+  trained_ = !report.stopped;
+  return report;
+}
+
+inline void Model::encode(std::span<const MatrixView<const float>> inputs, std::span<std::uint32_t> out) const {
+  ModelWorkspace work;
+  encode(inputs, out, work);
+}
+
+inline void Model::encode(std::span<const MatrixView<const float>> inputs, std::span<std::uint32_t> out,
+                          ModelWorkspace& work) const {
+  const std::size_t channels = stacks_.size();
+  if (inputs.size() != channels) {
+    throw error("model: " + std::to_string(inputs.size()) + " input channels, the model has " + std::to_string(channels));
+  }
+  const std::size_t n = channels == 0 ? 0 : inputs[0].rows();
+  const std::size_t words = words_per_signature();
+  if (out.size() != n * words) {
+    throw error("model: output has " + std::to_string(out.size()) + " words, " + std::to_string(n) +
+                " signatures need " + std::to_string(n * words));
+  }
+  for (std::size_t c = 0; c < channels; ++c) {
+    if (inputs[c].rows() != n || inputs[c].cols() != input_size(c)) {
+      throw error("model: channel '" + layout_.channels[c].name + "' input is " + std::to_string(inputs[c].rows()) + " x " +
+                  std::to_string(inputs[c].cols()) + ", expected " + std::to_string(n) + " x " +
+                  std::to_string(input_size(c)));
+    }
+  }
+  std::fill(out.begin(), out.end(), 0u);
+  if (n == 0) return;
+  const std::size_t chunk = (std::min)(kEncodeChunk, n);
+  std::size_t widest = 0;
+  for (std::size_t c = 0; c < channels; ++c) widest = (std::max)(widest, input_size(c));
+  if (work.standardized.rows() < chunk || work.standardized.cols() != widest) work.standardized.resize(chunk, widest);
+  const std::size_t layers = layers_.size();
+  work.layers.resize(layers);
+  for (std::size_t l = 0; l < layers; ++l) {
+    if (work.layers[l].rows() < chunk || work.layers[l].cols() != layers_[l]) work.layers[l].resize(chunk, layers_[l]);
+  }
+  const std::size_t bits = bits_per_channel();
+  for (std::size_t c = 0; c < channels; ++c) {
+    const RbmStack& st = stacks_[c];
+    for (std::size_t start = 0; start < n; start += chunk) {
+      const std::size_t rows = (std::min)(chunk, n - start);
+      const MatrixView<float> x = work.standardized.view().block(0, 0, rows, input_size(c));
+      standardizers_[c].apply(inputs[c].rows_range(start, rows), x);
+      st.bottom().hidden_probabilities(x, packed_[c][0], work.layers[0].view().rows_range(0, rows));
+      for (std::size_t l = 1; l < layers; ++l) {
+        st.upper(l).hidden_probabilities(work.layers[l - 1].view().rows_range(0, rows), packed_[c][l],
+                                         work.layers[l].view().rows_range(0, rows));
+      }
+      const MatrixView<const float> top = work.layers[layers - 1].view().rows_range(0, rows);
+      for (std::size_t r = 0; r < rows; ++r) {
+        std::uint32_t* sig = out.data() + (start + r) * words;
+        const auto p = top.row(r);
+        for (std::size_t j = 0; j < bits; ++j) {
+          const std::size_t bit = c * bits + j;
+          sig[bit / 32] |= static_cast<std::uint32_t>(p[j] > 0.5f) << (bit % 32);
+        }
+      }
+    }
+  }
+}
+
+// ---- files ---------------------------------------------------------------------------------
+
+namespace detail {
+inline constexpr std::size_t kMaxLayoutEntries = 4096;
+inline constexpr std::uint32_t kMaxModelFrames = 10000;
+inline constexpr std::uint32_t kMaxLayerSize = 1u << 16;
+}  // namespace detail
+
+inline std::string serialize_model(const Model& m) {
+  BinaryWriter w;
+  w.put_bytes(kModelMagic);
+  w.put_u32(kModelFormatVersion2);
+  w.put_u64(0);  // size, patched below
+  w.put_u32(0);  // CRC, patched below
+  w.put_u32(0);  // flags
+  const LayoutSpec& lay = m.layout();
+  w.put_string(lay.name);
+  w.put_u32(static_cast<std::uint32_t>(lay.channels.size()));
+  for (const ChannelSpecRt& ch : lay.channels) {
+    w.put_string(ch.name);
+    w.put_u32(static_cast<std::uint32_t>(ch.dofs.size()));
+    for (const DofSpec& d : ch.dofs) {
+      w.put_string(d.bone);
+      w.put_u8(static_cast<std::uint8_t>(d.kind));
+    }
+    for (const float x : ch.velocity_weights) w.put_f32(x);
+    w.put_u32(static_cast<std::uint32_t>(ch.joints.size()));
+    for (const std::string& j : ch.joints) w.put_string(j);
+  }
+  w.put_u8(static_cast<std::uint8_t>(m.features().kind));
+  w.put_u32(m.features().frames);
+  w.put_u32(static_cast<std::uint32_t>(m.layers().size()));
+  for (const std::size_t l : m.layers()) w.put_u32(static_cast<std::uint32_t>(l));
+  detail::write_options(w, m.options().layers.gaussian);
+  detail::write_options(w, m.options().layers.bernoulli);
+  w.put_u64(m.options().seed);
+  w.put_u32(m.options().threads);
+  const FinetuneOptions& ft = m.options().finetune;
+  w.put_u32(ft.epochs);
+  w.put_u32(ft.batch_size);
+  w.put_f32(ft.learning_rate);
+  w.put_f32(ft.momentum);
+  w.put_f32(ft.weight_decay);
+  w.put_f32(ft.code_noise_stddev);
+  w.put_u8(m.trained() ? 1 : 0);
+  for (std::size_t c = 0; c < m.channels(); ++c) {
+    const Standardizer& st = m.standardizer(c);
+    w.put_u32(static_cast<std::uint32_t>(st.size()));
+    w.put_f32_array(st.mean());
+    w.put_f32_array(st.stddev());
+    const RbmStack& stack = m.stack(c);
+    detail::write_rbm(w, stack.bottom());
+    for (std::size_t l = 1; l < stack.layer_count(); ++l) detail::write_rbm(w, stack.upper(l));
+  }
+  std::string bytes = w.take();
+  const auto size = static_cast<std::uint64_t>(bytes.size());
+  for (std::size_t i = 0; i < 8; ++i) bytes[12 + i] = static_cast<char>(static_cast<std::uint8_t>(size >> (8 * i)));
+  const std::uint32_t crc = crc32(std::string_view(bytes).substr(detail::kModelHeaderSize));
+  for (std::size_t i = 0; i < 4; ++i) bytes[20 + i] = static_cast<char>(static_cast<std::uint8_t>(crc >> (8 * i)));
+  return bytes;
+}
+
+inline Model parse_model_bytes(std::string_view bytes, const std::string& file) {
+  BinaryReader r(bytes, file);
+  const std::string_view magic = r.bytes(kModelMagic.size(), "magic");
+  if (magic != kModelMagic) r.fail(0, "not a deepsig model file (the first 8 bytes are not \"DSIGMODL\")");
+  const std::uint32_t version = r.u32("format version");
+  if (version == kModelFormatVersion) {
+    r.fail(8, "a format version 1 model: it does not describe its layout's DOFs and features, so only a program "
+              "compiled with its MultiChannelEncoder type can load it (deepsig::load_model<Encoder>); retrain it "
+              "with this version to use it here");
+  }
+  if (version != kModelFormatVersion2) {
+    r.fail(8, "unsupported model format version " + std::to_string(version) + " (this build reads versions 1 and 2)");
+  }
+  const std::uint64_t stated_size = r.u64("file size");
+  if (stated_size != bytes.size()) {
+    r.fail(12, std::string(stated_size > bytes.size() ? "truncated: " : "trailing data: ") + "the file has " +
+                   std::to_string(bytes.size()) + " bytes, its header says " + std::to_string(stated_size));
+  }
+  const std::uint32_t stored_crc = r.u32("checksum");
+  const std::uint32_t actual_crc = crc32(bytes.substr(detail::kModelHeaderSize));
+  if (stored_crc != actual_crc) {
+    r.fail(20, "checksum mismatch: stored " + detail::hex32(stored_crc) + ", computed " + detail::hex32(actual_crc) +
+                   " (the file is corrupted)");
+  }
+  std::size_t at = r.position();
+  const std::uint32_t flags = r.u32("flags");
+  if (flags != 0) r.fail(at, "unknown flags " + detail::hex32(flags));
+
+  LayoutSpec lay;
+  lay.name = std::string(r.string(detail::kMaxModelName, "layout name"));
+  const std::size_t channels = r.count(4, detail::kMaxModelChannels, "channel count");
+  for (std::size_t c = 0; c < channels; ++c) {
+    ChannelSpecRt ch;
+    ch.name = std::string(r.string(detail::kMaxModelName, "channel name"));
+    const std::size_t dofs = r.count(5, detail::kMaxLayoutEntries, "DOF count");
+    for (std::size_t k = 0; k < dofs; ++k) {
+      DofSpec d;
+      d.bone = std::string(r.string(detail::kMaxModelName, "bone name"));
+      at = r.position();
+      const std::uint8_t kind = r.u8("DOF kind");
+      if (kind > 5) r.fail(at, "DOF kind " + std::to_string(kind) + " is not one of 0-5 (tx ty tz rx ry rz)");
+      d.kind = static_cast<DofKind>(kind);
+      ch.dofs.push_back(std::move(d));
+    }
+    at = r.position();
+    ch.velocity_weights.resize(dofs);
+    r.f32_array(ch.velocity_weights, "velocity weights");
+    const std::size_t joints = r.count(4, detail::kMaxLayoutEntries, "joint count");
+    for (std::size_t k = 0; k < joints; ++k) ch.joints.emplace_back(r.string(detail::kMaxModelName, "joint name"));
+    lay.channels.push_back(std::move(ch));
+  }
+  at = r.position();
+  try {
+    lay.validate();
+  } catch (const error& e) {
+    r.fail(at, std::string("invalid layout: ") + e.what());
+  }
+  FeatureSpec features;
+  at = r.position();
+  const std::uint8_t kind = r.u8("feature kind");
+  if (kind != 1 && kind != 2) r.fail(at, "feature kind " + std::to_string(kind) + " is not 1 (angles) or 2 (positions)");
+  features.kind = static_cast<FeatureKind>(kind);
+  at = r.position();
+  features.frames = r.u32("frames");
+  if (features.frames == 0 || features.frames > detail::kMaxModelFrames) {
+    r.fail(at, "frames per segment is " + std::to_string(features.frames) + ", not 1-" +
+                   std::to_string(detail::kMaxModelFrames));
+  }
+  if (features.kind == FeatureKind::positions && !lay.has_joints()) {
+    r.fail(at, "positions features but the layout lists no joints");
+  }
+  at = r.position();
+  const std::size_t nlayers = r.count(4, detail::kMaxModelLayers, "layer count");
+  if (nlayers == 0) r.fail(at, "the model has no layers");
+  std::vector<std::size_t> layers;
+  for (std::size_t l = 0; l < nlayers; ++l) {
+    at = r.position();
+    const std::uint32_t h = r.u32("layer size");
+    if (h == 0 || h > detail::kMaxLayerSize) {
+      r.fail(at, "layer size " + std::to_string(h) + " is not 1-" + std::to_string(detail::kMaxLayerSize));
+    }
+    layers.push_back(h);
+  }
+  // Every parameter must fit in the bytes left before the model is allocated.
+  at = r.position();
+  double floats = 0.0;
+  for (std::size_t c = 0; c < lay.channels.size(); ++c) {
+    const double n = static_cast<double>(channel_input_size(lay, features, c));
+    double v = n;
+    floats += 2.0 * n;
+    for (const std::size_t h : layers) {
+      floats += v * static_cast<double>(h) + v + static_cast<double>(h);
+      v = static_cast<double>(h);
+    }
+  }
+  if (floats * 4.0 > static_cast<double>(r.remaining())) {
+    r.fail(at, "truncated: the model's shape needs " + std::to_string(static_cast<unsigned long long>(floats * 4.0)) +
+                   " bytes of parameters, only " + std::to_string(r.remaining()) + " remain");
+  }
+  EncoderTrainOptions options;
+  options.layers.gaussian = detail::read_options(r);
+  options.layers.bernoulli = detail::read_options(r);
+  options.seed = r.u64("seed");
+  options.threads = r.u32("channel threads");
+  options.finetune.epochs = r.u32("fine-tuning epochs");
+  options.finetune.batch_size = r.u32("fine-tuning batch size");
+  options.finetune.learning_rate = detail::read_option_f32(r, "fine-tuning learning rate");
+  options.finetune.momentum = detail::read_option_f32(r, "fine-tuning momentum");
+  options.finetune.weight_decay = detail::read_option_f32(r, "fine-tuning weight decay");
+  options.finetune.code_noise_stddev = detail::read_option_f32(r, "fine-tuning code noise");
+  const bool trained = detail::read_flag(r, "trained flag") != 0;
+
+  Model m(std::move(lay), features, std::move(layers));
+  m.set_options(options);
+  m.set_trained(trained);
+  for (std::size_t c = 0; c < m.channels(); ++c) {
+    const std::string channel = "channel " + std::to_string(c) + " ('" + m.layout().channels[c].name + "')";
+    at = r.position();
+    const std::size_t n = r.count(8, m.input_size(c), channel + " input size");
+    if (n != m.input_size(c)) {
+      r.fail(at, channel + " has " + std::to_string(n) + " inputs, expected " + std::to_string(m.input_size(c)));
+    }
+    std::vector<float> mean(n), stddev(n);
+    at = r.position();
+    r.f32_array(mean, "means");
+    r.f32_array(stddev, "standard deviations");
+    Standardizer st;
+    try {
+      st = Standardizer(std::move(mean), std::move(stddev));
+    } catch (const training_error& e) {
+      r.fail(at, channel + " " + e.what());
+    }
+    RbmStack stack(m.input_size(c), std::span<const std::size_t>(m.layers()));
+    detail::read_rbm(r, stack.bottom(), channel + " layer 0");
+    for (std::size_t l = 1; l < stack.layer_count(); ++l) {
+      detail::read_rbm(r, stack.upper(l), channel + " layer " + std::to_string(l));
+    }
+    m.set_channel(c, std::move(st), std::move(stack));
+  }
+  r.expect_end("the last layer");
+  return m;
+}
+
+inline void save_model(const Model& m, const std::filesystem::path& path) {
+  write_file_atomic(path, serialize_model(m));
+}
+
+inline Model read_model(const std::filesystem::path& path) {
+  const std::string bytes = read_file(path);
+  return parse_model_bytes(bytes, path.string());
+}
+
+inline std::uint32_t model_fingerprint(const Model& m) {
+  const std::string bytes = serialize_model(m);
+  std::uint32_t crc = 0;
+  for (std::size_t i = 0; i < 4; ++i) crc |= static_cast<std::uint32_t>(static_cast<std::uint8_t>(bytes[20 + i])) << (8 * i);
+  return crc;
+}
+
+DEEPSIG_END_NAMESPACE

@@ -1,0 +1,158 @@
+// deepsig: a trained deep-signature model as run-time data (model files, format version 2).
+//
+// `MultiChannelEncoder<Layout, Frames, Layers>` (learn/encoder.hpp) fixes its shape at compile
+// time, which is what an engine wants. A program that loads whatever model a user trained (the
+// `deepsig` command: any layout, feature kind, frame count and layer sizes) needs the same thing
+// with run-time shapes: `Model`. It holds everything needed to go from a clip to signatures:
+//   * the layout (motion/layout_spec.hpp: channels by DOF and joint names, segmentation weights),
+//   * the feature spec (features/features.hpp: angles or positions, frames per segment),
+//   * per channel a Standardizer and an RbmStack (Gaussian bottom, binary layers above; the
+//     paper's 200-128-64-32, section 3.3 and 4.1), trained greedily with CD-1.
+// Signatures are `words_per_signature()` uint32 words per segment with the bit order of
+// Signature<C, B>::words(): channel c's bit j is signature bit c * B + j, bit i sits in word
+// i / 32 at position i % 32 (index/database.hpp stores them that way).
+//
+// Encoding is deterministic (mean-field up the stack, top layer thresholded at 0.5, see
+// learn/stack.hpp) and keeps every layer's W packed for the GEMM kernel from training or loading
+// on, so encoding one segment at a time costs no repacking.
+//
+// Model files, version 2 (version 1 files hold MultiChannelEncoder models without a layout
+// description; learn/model_io.hpp reads them). All fields little-endian, fixed width:
+//   bytes 8 "DSIGMODL", u32 version (2), u64 file size, u32 CRC-32 of every later byte, u32 flags (0)
+//   layout   string name; u32 C; per channel: string name, u32 D, D x (string bone, u8 kind
+//            0..5 = tx ty tz rx ry rz), D x f32 velocity weight, u32 J, J x string joint
+//   features u8 kind (1 angles, 2 positions), u32 frames
+//   layers   u32 L, L x u32 hidden sizes (the top one is the bits per channel)
+//   options  as version 1 (two RbmTrainOptions, u64 seed, u32 channel threads), then the
+//            fine-tuning options (u32 epochs, u32 batch size, f32 learning rate, momentum,
+//            weight decay, code noise) and u8 trained (0 or 1)
+//   per channel u32 n (= frames x width), n x f32 means, n x f32 deviations, then per layer
+//            u32 unit tag, u32 visible, u32 hidden, weights (row-major), visible and hidden biases
+// (strings are u32 length + bytes, at most 255). The loader checks the size and checksum first,
+// every count against the bytes left before allocating, the shapes against each other, and
+// every float for finiteness; anything wrong throws format_error (fuzz/fuzz_model.cpp).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "deepsig/config.hpp"
+#include "deepsig/error.hpp"
+#include "deepsig/features/features.hpp"
+#include "deepsig/learn/encoder.hpp"
+#include "deepsig/learn/finetune.hpp"
+#include "deepsig/learn/model_io.hpp"
+#include "deepsig/learn/stack.hpp"
+#include "deepsig/learn/standardize.hpp"
+#include "deepsig/math/gemm.hpp"
+#include "deepsig/math/matrix.hpp"
+#include "deepsig/motion/layout_spec.hpp"
+
+DEEPSIG_BEGIN_NAMESPACE
+
+inline constexpr std::uint32_t kModelFormatVersion2 = 2;
+
+/// Buffers for Model::encode, reusable across calls (sized on first use).
+struct ModelWorkspace {
+  Matrix<float> standardized;
+  std::vector<Matrix<float>> layers;
+};
+
+class Model {
+ public:
+  /// An empty model (no channels).
+  Model() = default;
+  /// An untrained model: identity standardization, zero weights. Throws deepsig::error for an
+  /// invalid layout, no layers, a zero layer size, or a layout without joints for positions.
+  Model(LayoutSpec layout, FeatureSpec features, std::vector<std::size_t> layers);
+
+  [[nodiscard]] const LayoutSpec& layout() const noexcept { return layout_; }
+  [[nodiscard]] const FeatureSpec& features() const noexcept { return features_; }
+  [[nodiscard]] const std::vector<std::size_t>& layers() const noexcept { return layers_; }
+  [[nodiscard]] std::size_t channels() const noexcept { return stacks_.size(); }
+  [[nodiscard]] std::size_t bits_per_channel() const noexcept { return layers_.empty() ? 0 : layers_.back(); }
+  [[nodiscard]] std::size_t signature_bits() const noexcept { return channels() * bits_per_channel(); }
+  [[nodiscard]] std::size_t words_per_signature() const noexcept { return (signature_bits() + 31) / 32; }
+  /// Inputs of channel c: frames x channel width.
+  [[nodiscard]] std::size_t input_size(std::size_t c) const noexcept { return stacks_[c].input_size(); }
+  [[nodiscard]] std::vector<std::size_t> input_sizes() const;
+  /// "200-128-64-32".
+  [[nodiscard]] std::string layers_string() const;
+
+  [[nodiscard]] const Standardizer& standardizer(std::size_t c) const noexcept { return standardizers_[c]; }
+  [[nodiscard]] const RbmStack& stack(std::size_t c) const noexcept { return stacks_[c]; }
+  [[nodiscard]] const EncoderTrainOptions& options() const noexcept { return options_; }
+  /// True once train() completed (or a trained model was loaded).
+  [[nodiscard]] bool trained() const noexcept { return trained_; }
+
+  /// Fits each channel's standardizer and trains its stack, as MultiChannelEncoder::train
+  /// (same seeds per channel, same determinism, same callback contract), then, when
+  /// options.finetune.epochs > 0, fine-tunes each stack as an autoencoder (learn/finetune.hpp;
+  /// its epochs reach the callback as layer layers().size()). On an exception the model is
+  /// unchanged; when the callback stops training, the layers trained so far are kept and
+  /// report.stopped is set (trained() stays false).
+  EncoderTrainReport train(std::span<const MatrixView<const float>> data, const EncoderTrainOptions& options,
+                           const ProgressCallback& progress = {});
+
+  /// Signatures of n segments: inputs[c] is n x input_size(c) (throws deepsig::error on any
+  /// shape mismatch, in every build), out has n * words_per_signature() words. Deterministic,
+  /// no random numbers; uses `work`'s buffers (no allocation once they are sized).
+  void encode(std::span<const MatrixView<const float>> inputs, std::span<std::uint32_t> out, ModelWorkspace& work) const;
+  void encode(std::span<const MatrixView<const float>> inputs, std::span<std::uint32_t> out) const;
+
+  /// Replaces channel c's parameters (for loading). Shapes must match (deepsig::error).
+  void set_channel(std::size_t c, Standardizer st, RbmStack stack);
+  void set_options(const EncoderTrainOptions& o) { options_ = o; }
+  void set_trained(bool t) noexcept { trained_ = t; }
+
+  /// Same layout, features, layers, options and parameters.
+  friend bool operator==(const Model& a, const Model& b) {
+    return a.layout_ == b.layout_ && a.features_ == b.features_ && a.layers_ == b.layers_ &&
+           a.options_ == b.options_ && a.standardizers_ == b.standardizers_ && a.stacks_ == b.stacks_;
+  }
+
+  /// Rows encoded per chunk.
+  static constexpr std::size_t kEncodeChunk = 256;
+
+ private:
+  void repack();
+
+  LayoutSpec layout_;
+  FeatureSpec features_;
+  std::vector<std::size_t> layers_;
+  std::vector<Standardizer> standardizers_;
+  std::vector<RbmStack> stacks_;
+  EncoderTrainOptions options_;
+  bool trained_ = false;
+  // packed_[c][l]: W of layer l of channel c, packed for gemm_nn (kept in step with stacks_).
+  std::vector<std::vector<PackedMatrix<float>>> packed_;
+};
+
+/// A model for a compile-time layout: make_layout_spec<L>() with the given features and layers.
+template <SkeletonLayout L>
+[[nodiscard]] Model make_model(FeatureSpec features, std::vector<std::size_t> layers = {200, 128, 64, 32}) {
+  return Model(make_layout_spec<L>(), features, std::move(layers));
+}
+
+/// The file bytes of `m` (format version 2). Allocates the whole file.
+[[nodiscard]] std::string serialize_model(const Model& m);
+/// Parses model bytes of format version 2. `file` names the source in messages. Throws
+/// format_error for anything but a complete, intact, consistent version-2 model; a version-1
+/// file gets a message saying it lacks a layout description.
+[[nodiscard]] Model parse_model_bytes(std::string_view bytes, const std::string& file = "<memory>");
+/// Writes `m` atomically (temporary file, flush, rename). Throws io_error.
+void save_model(const Model& m, const std::filesystem::path& path);
+/// Reads a version-2 model file. Throws io_error or format_error.
+[[nodiscard]] Model read_model(const std::filesystem::path& path);
+/// The CRC-32 a model file of `m` carries in its header: identifies the model (databases
+/// record it so that a query with another model is refused).
+[[nodiscard]] std::uint32_t model_fingerprint(const Model& m);
+
+DEEPSIG_END_NAMESPACE
+
+#include "deepsig/learn/detail/model_impl.hpp"

@@ -1,0 +1,65 @@
+// Helpers of the command-line tests: run the `deepsig` example program as a user does, with
+// stdout and stderr captured separately, on the sample data in data/.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#ifndef DEEPSIG_CLI_PATH
+#error "tests/cli needs the deepsig example (DEEPSIG_BUILD_EXAMPLES=ON)"
+#endif
+
+namespace fs = std::filesystem;
+
+namespace cli_test {
+
+struct CliResult {
+  int status = -1;
+  std::string out;
+  std::string err;
+};
+
+inline fs::path tmp_dir(const std::string& name) {
+  fs::path p = fs::path(DEEPSIG_TEST_TMP_DIR) / ("cli-" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+inline std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Runs `deepsig ARGS` with stdout and stderr captured separately.
+inline CliResult run_cli(const std::string& args, const fs::path& dir) {
+  const fs::path out = dir / "stdout.txt";
+  const fs::path err = dir / "stderr.txt";
+  const std::string cmd = std::string("\"") + DEEPSIG_CLI_PATH + "\" " + args + " >\"" + out.string() +
+                          "\" 2>\"" + err.string() + "\"";
+  CliResult r;
+  const int raw = std::system(cmd.c_str());
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+// A path in double quotes for the shell. (Built with append: GCC 12 reports a false
+// -Wrestrict on chains of operator+ with string literals.)
+inline std::string quoted(const fs::path& p) {
+  std::string s;
+  s.append(1, '"').append(p.string()).append(1, '"');
+  return s;
+}
+
+inline std::string sample(const std::string& rel) { return quoted(fs::path(DEEPSIG_SAMPLE_DIR) / rel); }
+
+}  // namespace cli_test
+

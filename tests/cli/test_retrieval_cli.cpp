@@ -1,0 +1,200 @@
+// Drives `deepsig train`, `index`, `query`, `info` and `eval` end to end on the sample data, the
+// way a user does: a model trained on the sample clips, a database of them, queries that find
+// their own segments first, the documented JSON, and one clear line with exit status 2 for
+// input that does not fit. With DEEPSIG_DATA set, the same job runs on the shared CMU corpus.
+#include "cli/cli_fixtures.hpp"
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <regex>
+
+using namespace cli_test;
+
+namespace {
+
+// One model and database of the sample CMU clips (2 epochs: the pipeline, not the quality).
+struct Trained {
+  fs::path dir;
+  std::string model, db;
+};
+
+const Trained& trained() {
+  static const Trained t = [] {
+    Trained x;
+    // ctest runs every test of this file in its own process, in parallel: each trains its own.
+    x.dir = tmp_dir("retrieval-" + std::to_string(::getpid()));
+    x.model = quoted(x.dir / "m.dsm");
+    x.db = quoted(x.dir / "m.dsdb");
+    CliResult r = run_cli("train " + sample("cmu/amc") + " --epochs 2 --seed 3 -o " + x.model, x.dir);
+    EXPECT_EQ(r.status, 0) << r.err;
+    r = run_cli("index --model " + x.model + " " + sample("cmu/amc") + " -o " + x.db, x.dir);
+    EXPECT_EQ(r.status, 0) << r.err;
+    return x;
+  }();
+  return t;
+}
+
+std::size_t count(const std::string& s, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t at = s.find(what); at != std::string::npos; at = s.find(what, at + 1)) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST(RetrievalCli, TrainIndexAndInfo) {
+  const Trained& t = trained();
+  const CliResult r = run_cli("info " + t.model + " " + t.db, t.dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("deepsig model (format 2), layout cmu62"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("features positions x 50 frames; layers 200-128-64-32, 160-bit signatures"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("deepsig database (format 1)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("in 8 clips, 5 x 32-bit signatures; model: layout cmu62, features positions"), std::string::npos)
+      << r.out;
+  const CliResult j = run_cli("info --json " + t.model + " " + t.db, t.dir);
+  ASSERT_EQ(j.status, 0) << j.err;
+  EXPECT_NE(j.out.find("\"format\": \"model\""), std::string::npos) << j.out;
+  EXPECT_NE(j.out.find("\"format\": \"database\""), std::string::npos) << j.out;
+}
+
+TEST(RetrievalCli, EverySegmentFindsItselfFirst) {
+  const Trained& t = trained();
+  // Auto segments of a clip in the database: each query's best match is at distance 0, and the
+  // segment itself is among the matches at distance 0 (other segments may share its code).
+  const CliResult r = run_cli("query --db " + t.db + " --model " + t.model + " " + sample("cmu/amc/16_15.amc") +
+                                  " -k 50 --json",
+                              t.dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::size_t queries = count(r.out, "\"signature\": ");
+  EXPECT_GE(queries, 2u) << r.out;
+  // Once per query, and once more where the flat list of all results starts.
+  EXPECT_EQ(count(r.out, "\"results\": [{\"rank\": 1, \"distance\": 0, \"channel_distances\": [0, 0, 0, 0, 0]"),
+            queries + 1)
+      << r.out;
+  const std::regex self(R"(\"distance\": 0, \"channel_distances\": \[0, 0, 0, 0, 0\], \"clip\": \"[^\"]*16_15\.amc\", \"start_frame\": (\d+), \"end_frame\": (\d+), \"segment\": \d+\}[,\]])");
+  std::size_t found = 0;
+  for (auto it = std::sregex_iterator(r.out.begin(), r.out.end(), self); it != std::sregex_iterator(); ++it) ++found;
+  EXPECT_GE(found, queries) << r.out;  // once per query (its own segment), in the per-query lists
+  // The document holds every key the README promises.
+  for (const char* key : {"\"queries\": ", "\"results\": ", "\"rank\": ", "\"distance\": ", "\"channel_distances\": ",
+                          "\"clip\": ", "\"start_frame\": ", "\"end_frame\": "}) {
+    EXPECT_NE(r.out.find(key), std::string::npos) << key;
+  }
+  EXPECT_EQ(count(r.out, "\"rank\": 1,"), 2 * queries) << r.out;  // per query and in the flat list
+}
+
+TEST(RetrievalCli, TextOutputMasksAndWeights) {
+  const Trained& t = trained();
+  const CliResult r = run_cli("query --db " + t.db + " --model " + t.model + " " + sample("cmu/amc/02_01.amc") +
+                                  " --frames 1:120 -k 7 --channels left_leg,right_leg",
+                              t.dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("query "), std::string::npos);
+  EXPECT_NE(r.out.find("frames 1-120 (segment 1 of 1): 7 results"), std::string::npos) << r.out;
+  EXPECT_EQ(count(r.out, ".amc "), 8u) << r.out;  // the query line and 7 results
+  const CliResult w = run_cli("query --db " + t.db + " --model " + t.model + " " + sample("cmu/amc/02_01.amc") +
+                                  " --frames 1:120 --weights 1,1,2,2,0.5 --radius 1e9 -k 3 --json",
+                              t.dir);
+  ASSERT_EQ(w.status, 0) << w.err;
+  EXPECT_EQ(count(w.out, "\"query\": 0"), 3u) << w.out;
+}
+
+TEST(RetrievalCli, BadInputIsOneLineAndStatusTwo) {
+  const Trained& t = trained();
+  const std::string base = "query --db " + t.db + " --model " + t.model + " ";
+  CliResult r = run_cli(base + sample("cmu/amc/02_01.amc") + " --channels left_arm,tail", t.dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err,
+            "deepsig: error: --channels: no channel 'tail' in layout cmu62 (channels: left_arm, right_arm, left_leg, "
+            "right_leg, torso)\n");
+  r = run_cli(base + sample("cmu/amc/02_01.amc") + " --frames 300:400", t.dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--frames 300:400 is not inside"), std::string::npos) << r.err;
+  EXPECT_EQ(count(r.err, "\n"), 1u) << r.err;
+  r = run_cli(base + sample("cmu/amc/02_01.amc") + " --weights 1,2", t.dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(count(r.err, "\n"), 1u) << r.err;
+  // A file that is not a model.
+  r = run_cli("query --db " + t.db + " --model " + sample("cmu/asf/02.asf") + " " + sample("cmu/amc/02_01.amc"), t.dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("not a deepsig model file"), std::string::npos) << r.err;
+  EXPECT_EQ(count(r.err, "\n"), 1u) << r.err;
+  // A database of another model: refused, naming both.
+  const std::string other = quoted(t.dir / "other.dsm");
+  ASSERT_EQ(run_cli("train " + sample("cmu/amc/02_01.amc") + " --epochs 1 --features angles -o " + other, t.dir).status, 0);
+  r = run_cli("query --db " + t.db + " --model " + other + " " + sample("cmu/amc/02_01.amc"), t.dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("was indexed with another model"), std::string::npos) << r.err;
+  EXPECT_EQ(count(r.err, "\n"), 1u) << r.err;
+}
+
+TEST(RetrievalCli, UnreadableFilesAreReportedAndSkipped) {
+  const auto dir = tmp_dir("skip");
+  {
+    std::ofstream bad(dir / "broken.amc");
+    bad << "#!OML:ASF x\n:FULLY-SPECIFIED\n:DEGREES\n1\nroot 1 2\n";
+  }
+  // broken.amc has no ASF beside it; 01_01.bvh does not fit the CMU ASF layout.
+  const CliResult r = run_cli("train " + sample("cmu/amc/02_01.amc") + " " + quoted(dir / "broken.amc") + " " +
+                                  sample("cmu/bvh/01_01.bvh") + " --epochs 1 -o " + quoted(dir / "m.dsm"),
+                              dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("broken.amc: error: no ASF found"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("does not fit layout 'cmu62'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("2 files skipped"), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "m.dsm"));
+}
+
+TEST(RetrievalCli, EvalRetrievalReportsEveryMethod) {
+  const Trained& t = trained();
+  {
+    std::ofstream labels(t.dir / "labels.tsv");
+    const fs::path amc = fs::path(DEEPSIG_SAMPLE_DIR) / "cmu/amc";
+    labels << "file\tclass\n";
+    labels << (amc / "02_01.amc").string() << "\twalk\n" << (amc / "16_15.amc").string() << "\twalk\n";
+    labels << (amc / "02_03.amc").string() << "\trun\n" << (amc / "09_06.amc").string() << "\trun\n";
+    labels << (amc / "16_05.amc").string() << "\tjump\n" << (amc / "02_04.amc").string() << "\tjump\n";
+  }
+  const CliResult r = run_cli("eval retrieval --model " + t.model + " --labels " + quoted(t.dir / "labels.tsv") + " --json",
+                              t.dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* name : {"deep", "simhash", "pcasign", "euclidean", "dtw", "random"}) {
+    const std::regex entry(std::string(R"(\{\"name\": \")") + name +
+                           R"(\", \"p_at_1\": ([0-9.]+), \"p_at_7\": ([0-9.]+), \"map\": ([0-9.]+), \"queries\": 6)");
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(r.out, m, entry)) << name << "\n" << r.out;
+    for (int g = 1; g <= 3; ++g) {
+      const double v = std::stod(m[g].str());
+      EXPECT_GE(v, 0.0);
+      EXPECT_LE(v, 1.0);
+    }
+    // One relevant item among 5 candidates: P@7 is exactly 1/7.
+    EXPECT_NEAR(std::stod(m[2].str()), 1.0 / 7.0, 1e-6) << name;
+  }
+}
+
+TEST(RetrievalCli, TheSharedCorpusEndToEnd) {
+  const char* data = std::getenv("DEEPSIG_DATA");
+  if (data == nullptr) GTEST_SKIP() << "DEEPSIG_DATA is not set: the shared corpus run is skipped";
+  const auto dir = tmp_dir("corpus");
+  const std::string cmu = quoted(fs::path(data) / "cmu/amc");
+  const std::string model = quoted(dir / "cmu.dsm"), db = quoted(dir / "cmu.dsdb");
+  // Subject 13 has no ASF in the corpus: its three trials are reported and skipped, the
+  // commands go on with the other 110 clips and exit with status 2 at the end.
+  CliResult r = run_cli("train " + cmu + " --epochs 3 -o " + model, dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("13_29.amc: error: no ASF found"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("from 110 clips"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("3 files skipped"), std::string::npos) << r.err;
+  r = run_cli("index --model " + model + " " + cmu + " -o " + db, dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("from 110 clips"), std::string::npos) << r.err;
+  r = run_cli("query --db " + db + " --model " + model + " " + quoted(fs::path(data) / "cmu/amc/09_01.amc") +
+                  " --segments clip -k 7",
+              dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(count(r.out, ".amc "), 8u) << r.out;  // the query line and 7 results
+  std::printf("%s", r.out.c_str());
+}

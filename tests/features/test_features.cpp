@@ -1,0 +1,197 @@
+// Tests for deepsig/features/features.hpp and deepsig/motion/layout_spec.hpp: channel widths,
+// relocation (a clip moved and turned in the room gives the same features), resampling
+// (identity when no resampling is needed, linear in between), angle unwrapping at +-180,
+// bad ranges and skeletons that do not fit.
+#include <deepsig/features/features.hpp>
+#include <deepsig/io/amc.hpp>
+#include <deepsig/io/asf.hpp>
+#include <deepsig/motion/cmu_layout.hpp>
+#include <deepsig/motion/layout_spec.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace deepsig;
+namespace fs = std::filesystem;
+
+const fs::path kSample = DEEPSIG_SAMPLE_DIR;
+
+struct Loaded {
+  Skeleton skeleton;
+  Motion motion;
+};
+
+const Loaded& walk() {
+  static const Loaded l = [] {
+    Loaded x;
+    x.skeleton = read_asf(kSample / "cmu/asf/02.asf");
+    x.motion = read_amc(kSample / "cmu/amc/02_01.amc", x.skeleton);
+    return x;
+  }();
+  return l;
+}
+
+std::vector<std::vector<float>> features(const Loaded& l, FeatureKind kind, FrameRange r, std::uint32_t frames = 50) {
+  const LayoutSpec spec = make_layout_spec<CmuLayout>();
+  FeatureExtractor fx(spec, FeatureSpec{kind, frames}, l.skeleton);
+  std::vector<std::vector<float>> out(fx.channels());
+  std::vector<std::span<float>> spans;
+  for (std::size_t c = 0; c < fx.channels(); ++c) {
+    out[c].assign(fx.input_size(c), 0.0f);
+    spans.emplace_back(out[c]);
+  }
+  fx.extract(l.motion, r, spans);
+  return out;
+}
+
+// The same motion turned by `yaw` degrees about the vertical and moved by `shift`: the root's
+// rotation R becomes Ry(yaw) R and its translation t becomes Ry(yaw) t + shift.
+Loaded moved(const Loaded& l, double yaw, Vec3 shift) {
+  Loaded out = l;
+  const Joint& root = l.skeleton.joint(0);
+  const Mat3 turn = rotation(Axis::y, yaw);
+  std::array<Axis, 3> axes{};
+  for (std::size_t i = 0; i < 3; ++i) axes[i] = dof_axis(root.dofs[root.rotation_order[i]]);
+  for (std::size_t f = 0; f < l.motion.frames(); ++f) {
+    const auto src = l.motion.frame(f);
+    auto dst = out.motion.frame(f);
+    const Vec3 t = turn * local_translation(root, src) + shift;
+    const Mat3 r = turn * local_rotation(root, src);
+    const Mat3 m = root.axis_degrees == Vec3{} ? r : root.axis.transposed() * r * root.axis;
+    const std::array<double, 3> e = to_euler(m, axes);
+    for (std::uint8_t k = 0; k < root.dof_count; ++k) {
+      const DofKind kind = root.dofs[k];
+      if (!is_rotation(kind)) dst[root.first_dof + k] = t[static_cast<int>(dof_axis(kind))];
+    }
+    for (std::size_t i = 0; i < 3; ++i) dst[root.first_dof + root.rotation_order[i]] = e[i];
+  }
+  return out;
+}
+
+TEST(Features, ChannelWidthsOfTheCmuLayout) {
+  const LayoutSpec spec = make_layout_spec<CmuLayout>();
+  ASSERT_EQ(spec.channel_count(), 5u);
+  EXPECT_TRUE(spec.has_joints());
+  const std::vector<std::size_t> angles{7, 7, 4, 4, 15};
+  const std::vector<std::size_t> positions{12, 12, 12, 12, 15};
+  for (std::size_t c = 0; c < 5; ++c) {
+    EXPECT_EQ(channel_width(spec, FeatureKind::angles, c), angles[c]);
+    EXPECT_EQ(channel_width(spec, FeatureKind::positions, c), positions[c]);
+    EXPECT_EQ(channel_input_size(spec, FeatureSpec{FeatureKind::positions, 50}, c), 50 * positions[c]);
+  }
+  EXPECT_EQ(spec.channels[4].velocity_weights.size(), 15u);
+  EXPECT_EQ(spec.channels[4].velocity_weights[0], 0.0f);  // root tx is not a rotation
+  EXPECT_EQ(parse_feature_kind("positions"), FeatureKind::positions);
+  EXPECT_EQ(parse_feature_kind("Angles"), std::nullopt);
+}
+
+TEST(Features, SkeletonSizeIsTheRestPoseHeight) {
+  // CMU ASF units: 1/0.45 inch. A 1.6-1.9 m person is 28-34 units tall.
+  const double h = skeleton_size(walk().skeleton);
+  EXPECT_GT(h, 25.0);
+  EXPECT_LT(h, 40.0);
+}
+
+TEST(Features, MovingAndTurningTheClipChangesNothing) {
+  const FrameRange r{40, 199};
+  for (const FeatureKind kind : {FeatureKind::angles, FeatureKind::positions}) {
+    const auto a = features(walk(), kind, r);
+    for (const double yaw : {30.0, -120.0, 175.0}) {
+      const auto b = features(moved(walk(), yaw, Vec3{100.0, 3.0, -40.0}), kind, r);
+      for (std::size_t c = 0; c < a.size(); ++c) {
+        double worst = 0.0;
+        for (std::size_t i = 0; i < a[c].size(); ++i) worst = (std::max)(worst, std::abs(double(a[c][i]) - b[c][i]));
+        EXPECT_LT(worst, 2e-3) << feature_kind_name(kind) << " channel " << c << " yaw " << yaw;
+      }
+    }
+  }
+}
+
+TEST(Features, TheSegmentStartsAtTheOriginFacingForward) {
+  const auto p = features(walk(), FeatureKind::positions, FrameRange{100, 250});
+  // Torso channel: the first 3 values of frame 0 are the root trajectory, 0 at the first frame.
+  EXPECT_NEAR(p[4][0], 0.0f, 1e-6);
+  EXPECT_NEAR(p[4][1], 0.0f, 1e-6);
+  EXPECT_NEAR(p[4][2], 0.0f, 1e-6);
+  // A walk moves: the trajectory at the last frame is well away from the origin.
+  const std::size_t last = 49 * 15;
+  EXPECT_GT(std::hypot(p[4][last], p[4][last + 2]), 0.1);
+  const auto a = features(walk(), FeatureKind::angles, FrameRange{100, 250});
+  EXPECT_NEAR(a[4][0], 0.0f, 1e-6);  // root tx relative to the first frame
+  EXPECT_NEAR(a[4][2], 0.0f, 1e-6);  // root tz
+}
+
+TEST(Features, NoResamplingReproducesTheRawFrames) {
+  // 50 raw frames into 50 output frames: frame k is raw frame first + k, exactly.
+  const FrameRange r{10, 59};
+  const auto a = features(walk(), FeatureKind::angles, r);
+  const LayoutSpec spec = make_layout_spec<CmuLayout>();
+  const BoundLayout bound(spec, walk().skeleton, false);
+  for (std::size_t k = 0; k < 50; k += 7) {
+    const auto frame = walk().motion.frame(r.first + k);
+    // left_arm is channel 0: its raw DOF values, unwrapped (none cross +-180 in this clip).
+    for (std::size_t i = 0; i < 7; ++i) {
+      EXPECT_NEAR(a[0][k * 7 + i], frame[bound.channel_dofs(0)[i]], 1e-4) << k << " " << i;
+    }
+  }
+}
+
+TEST(Features, ResamplingInterpolatesLinearlyAndUnwrapsAngles) {
+  // A two-frame clip where lhumerus rx goes from 179 to -179 (2 degrees across +-180):
+  // with 3 output frames the middle one is 180, not 0.
+  Loaded l;
+  l.skeleton = walk().skeleton;
+  l.motion = Motion(2, l.skeleton.dof_count(), 1.0 / 120.0);
+  const std::size_t d = *l.skeleton.find_dof("lhumerus", DofKind::rx);
+  l.motion(0, d) = 179.0;
+  l.motion(1, d) = -179.0;
+  const auto a = features(l, FeatureKind::angles, FrameRange{0, 1}, 3);
+  // lhumerus rx is the third DOF of left_arm (clavicle ry rz, humerus rx ...).
+  EXPECT_NEAR(a[0][0 * 7 + 2], 179.0f, 1e-4);
+  EXPECT_NEAR(a[0][1 * 7 + 2], 180.0f, 1e-4);
+  EXPECT_NEAR(a[0][2 * 7 + 2], 181.0f, 1e-4);
+}
+
+TEST(Features, BadRangesAndSkeletonsThrow) {
+  EXPECT_THROW(features(walk(), FeatureKind::angles, FrameRange{0, 100000}), error);
+  EXPECT_THROW(features(walk(), FeatureKind::angles, FrameRange{20, 10}), error);
+  // A layout naming bones the skeleton lacks: every missing name in one message.
+  LayoutSpec spec = make_layout_spec<CmuLayout>();
+  spec.channels[0].dofs[0].bone = "leftclavicle";
+  spec.channels[1].joints[0] = "rightshoulder";
+  try {
+    FeatureExtractor fx(spec, FeatureSpec{FeatureKind::positions, 50}, walk().skeleton);
+    FAIL() << "expected skeleton_error";
+  } catch (const skeleton_error& e) {
+    EXPECT_STREQ(e.what(), "skeleton 'VICON' does not fit layout 'cmu62': no bone 'leftclavicle', no joint 'rightshoulder'");
+  }
+  // Angles need no joints, so the missing joint alone does not matter there.
+  spec.channels[0].dofs[0].bone = "lclavicle";
+  EXPECT_NO_THROW(FeatureExtractor(spec, FeatureSpec{FeatureKind::angles, 50}, walk().skeleton));
+}
+
+TEST(Features, FeatureSetCollectsRows) {
+  const LayoutSpec spec = make_layout_spec<CmuLayout>();
+  FeatureExtractor fx(spec, FeatureSpec{FeatureKind::positions, 20}, walk().skeleton);
+  FeatureSet set(fx.input_sizes());
+  const std::vector<FrameRange> ranges{{0, 99}, {100, 199}, {200, 299}};
+  fx.extract_all(walk().motion, ranges, set);
+  ASSERT_EQ(set.rows(), 3u);
+  const auto one = features(walk(), FeatureKind::positions, ranges[1], 20);
+  for (std::size_t c = 0; c < 5; ++c) {
+    ASSERT_EQ(set.view(c).cols(), one[c].size());
+    for (std::size_t i = 0; i < one[c].size(); ++i) EXPECT_EQ(set.row(c, 1)[i], one[c][i]);
+  }
+  // A failing range adds no row of its own (the good range before it stays).
+  const std::vector<FrameRange> bad{{0, 9}, {0, 99999}};
+  EXPECT_THROW(fx.extract_all(walk().motion, bad, set), error);
+  EXPECT_EQ(set.rows(), 4u);
+}
+
+}  // namespace
