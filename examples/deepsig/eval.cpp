@@ -113,7 +113,9 @@ EvalSet build_eval_set(const fs::path& labels, const deepsig::Model& model, cons
     if (std::find(files.begin(), files.end(), r.file) == files.end()) files.push_back(r.file);
   AsfCache cache;
   for (std::size_t fi = 0; fi < files.size(); ++fi) {
-    const Loaded l = load_clip(files[fi], asf, fps, cache);
+    // --asf stands in only for clips without an ASF of their own (CMU subject 13).
+    const bool own = lower_extension(files[fi]) != "amc" || deepsig::find_asf_for_amc(files[fi]).has_value();
+    const Loaded l = load_clip(files[fi], own ? std::nullopt : asf, fps, cache);
     deepsig::FeatureExtractor fx(model.layout(), model.features(), l.clip.skeleton);
     const deepsig::Motion& m = l.clip.motion;
     if (!segments) {
@@ -225,7 +227,7 @@ int eval_retrieval(const Args& a) {
   std::string fitted_on = "the evaluated set";
   if (!a.values("fit").empty()) {
     const SegmentSpec fit_spec = parse_segment_spec(a.value_or("segments", "auto"));
-    Corpus fit = build_corpus(a.values("fit"), fit_spec, model.layout(), model.features(), asf, fps, progress);
+    Corpus fit = build_corpus(a.values("fit"), fit_spec, model.layout(), model.features(), std::nullopt, fps, progress);
     fit_set = std::move(fit.features);
     fitted_on = std::to_string(fit_set.rows()) + " segments (" + fit_spec.describe() + ") of the --fit data";
   }

@@ -428,7 +428,9 @@ TEST(MotionDatabaseFile, CorruptedTruncatedForeignHostile) {
   EXPECT_EQ(parse_message(good), "(parsed)");
   EXPECT_EQ(parse_message("DSIGMODL" + good.substr(8)),
             "db.dsdb: error: at byte 0: not a deepsig database file (the first 8 bytes are not \"DSIGMTDB\")");
-  EXPECT_EQ(parse_message(""),
+  EXPECT_EQ(parse_message(""), "db.dsdb: error: at byte 0: truncated: magic needs 8 bytes, only 0 remain");
+  EXPECT_EQ(parse_message("DSIGM"), "db.dsdb: error: at byte 0: truncated: magic needs 8 bytes, only 5 remain");
+  EXPECT_EQ(parse_message("DSIGX"),
             "db.dsdb: error: at byte 0: not a deepsig database file (the first 8 bytes are not \"DSIGMTDB\")");
   EXPECT_EQ(parse_message("DSIGMTDB"), "db.dsdb: error: at byte 8: truncated: format version needs 4 bytes, only 0 remain");
   std::string v2 = good;

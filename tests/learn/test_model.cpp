@@ -232,3 +232,23 @@ TEST(Model, FineTuningRunsAfterPreTrainingAndIsReproducible) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Model, OneSegmentAtATimeEqualsTheBatch) {
+  // A query is encoded alone; the database was encoded in batches of kEncodeChunk: the bits
+  // must agree, or a segment would not find itself at distance 0.
+  const Model& m = trained_tiny();
+  const auto data = golden::training_data();
+  std::vector<std::uint32_t> batch(golden::kSegments);
+  m.encode(views(data), batch);
+  ModelWorkspace work;
+  for (std::size_t s = 0; s < golden::kSegments; ++s) {
+    const std::vector<MatrixView<const float>> one{data[0].view().rows_range(s, 1), data[1].view().rows_range(s, 1)};
+    std::uint32_t w = 0;
+    m.encode(one, std::span<std::uint32_t>(&w, 1), work);
+    EXPECT_EQ(w, batch[s]) << s;
+  }
+}
+
+}  // namespace

@@ -173,7 +173,11 @@ TEST(ModelIo, ForeignFilesAreRejected) {
             "m.dsm: error: at byte 0: not a deepsig model file (the first 8 bytes are not \"DSIGMODL\")");
   std::string v2 = deepsig::serialize_model(trained());
   v2[8] = 2;
-  EXPECT_EQ(message_of(v2), "m.dsm: error: at byte 8: unsupported model format version 2 (this build reads version 1)");
+  EXPECT_EQ(message_of(v2),
+            "m.dsm: error: at byte 8: a format version 2 model (a run-time deepsig::Model with its layout and "
+            "features): load it with deepsig::read_model or deepsig::parse_model_bytes (learn/model.hpp)");
+  v2[8] = 3;
+  EXPECT_EQ(message_of(v2), "m.dsm: error: at byte 8: unsupported model format version 3 (this build reads version 1)");
 }
 
 TEST(ModelIo, EveryTruncationIsAFormatError) {

@@ -11,7 +11,9 @@
 //     first + k (last - first) / (frames - 1) and is interpolated linearly between the two raw
 //     frames around it. Angles are unwrapped first (a DOF that goes 179 -> -179 moves 2
 //     degrees, not 358) and root rotations are re-expressed as continuous Euler triples, so
-//     interpolation never jumps at +-180 degrees.
+//     interpolation never jumps at +-180 degrees. For positions the pose itself is
+//     interpolated (every rotation DOF along the shorter way round) and forward kinematics
+//     runs once per output frame.
 //   * channel separation and temporal unfolding: channel c's vector is frame 0's channel
 //     values, then frame 1's, ... (frames x width(c) values).
 //
@@ -147,7 +149,8 @@ class FeatureExtractor {
   std::vector<std::size_t> widths_;
   double size_ = 1.0;
   std::vector<JointTransform> fk_;
-  std::vector<double> scratch_a_, scratch_b_, prev_;
+  std::vector<double> scratch_a_, scratch_b_, prev_, pose_;
+  std::vector<bool> is_rotation_;
   std::array<double, 3> prev_root_euler_{};
 };
 

@@ -17,9 +17,11 @@
 #pragma once
 
 #include <array>
+#include <algorithm>
 #include <bit>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <span>
@@ -248,5 +250,73 @@ class BinaryReader {
   std::string file_;
   std::size_t pos_ = 0;
 };
+
+// ---- the header every file deepsig writes starts with ------------------------------------
+
+/// Files deepsig writes (models, databases) start with a 24-byte header: an 8-byte magic tag,
+/// a u32 format version, the u64 size of the whole file and the u32 CRC-32 of every byte after
+/// the header; then a u32 of flags (0) and the format's own fields.
+inline constexpr std::size_t kFileHeaderSize = 24;
+
+/// Writes magic, version, placeholders for size and checksum (see seal_file) and flags 0.
+inline void put_file_header(BinaryWriter& w, std::string_view magic, std::uint32_t version) {
+  DEEPSIG_ASSERT(magic.size() == 8);
+  w.put_bytes(magic);
+  w.put_u32(version);
+  w.put_u64(0);
+  w.put_u32(0);
+  w.put_u32(0);
+}
+
+/// Fills in the size and checksum fields of a complete file written after put_file_header.
+inline void seal_file(std::string& bytes) noexcept {
+  DEEPSIG_ASSERT(bytes.size() >= kFileHeaderSize);
+  const auto size = static_cast<std::uint64_t>(bytes.size());
+  for (std::size_t i = 0; i < 8; ++i) bytes[12 + i] = static_cast<char>(static_cast<std::uint8_t>(size >> (8 * i)));
+  const std::uint32_t crc = crc32(std::string_view(bytes).substr(kFileHeaderSize));
+  for (std::size_t i = 0; i < 4; ++i) bytes[20 + i] = static_cast<char>(static_cast<std::uint8_t>(crc >> (8 * i)));
+}
+
+namespace detail {
+inline std::string hex32(std::uint32_t v) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "0x%08x", static_cast<unsigned>(v));
+  return buf;
+}
+}  // namespace detail
+
+/// Reads and checks the header of a file of `kind` ("model", "database") from `r`, positioned
+/// at the start of `bytes`, in this order: the magic ("not a deepsig model file ...", or
+/// "truncated" for a file shorter than a magic it starts like), the
+/// version (passed to check_version(version), which throws through r.fail for versions it does
+/// not read), the size ("truncated" / "trailing data") and the checksum ("checksum mismatch"),
+/// then the flags, which must be 0. Returns the version. Throws format_error.
+template <class CheckVersion>
+std::uint32_t read_file_header(BinaryReader& r, std::string_view bytes, std::string_view magic, std::string_view kind,
+                               CheckVersion&& check_version) {
+  // A cut-off magic is a truncated file; any other mismatch a foreign one.
+  if (bytes.size() < magic.size() && magic.substr(0, bytes.size()) == bytes) (void)r.bytes(magic.size(), "magic");
+  if (bytes.substr(0, magic.size()) != magic) {
+    r.fail(0, "not a deepsig " + std::string(kind) + " file (the first 8 bytes are not \"" + std::string(magic) + "\")");
+  }
+  (void)r.bytes(magic.size(), "magic");
+  const std::uint32_t version = r.u32("format version");
+  check_version(version);
+  const std::uint64_t stated_size = r.u64("file size");
+  if (stated_size != bytes.size()) {
+    r.fail(12, std::string(stated_size > bytes.size() ? "truncated: " : "trailing data: ") + "the file has " +
+                   std::to_string(bytes.size()) + " bytes, its header says " + std::to_string(stated_size));
+  }
+  const std::uint32_t stored_crc = r.u32("checksum");
+  const std::uint32_t actual_crc = crc32(bytes.substr(kFileHeaderSize));
+  if (stored_crc != actual_crc) {
+    r.fail(20, "checksum mismatch: stored " + detail::hex32(stored_crc) + ", computed " + detail::hex32(actual_crc) +
+                   " (the file is corrupted)");
+  }
+  const std::size_t at = r.position();
+  const std::uint32_t flags = r.u32("flags");
+  if (flags != 0) r.fail(at, "unknown flags " + detail::hex32(flags));
+  return version;
+}
 
 DEEPSIG_END_NAMESPACE

@@ -84,6 +84,8 @@ inline FeatureExtractor::FeatureExtractor(const LayoutSpec& layout, const Featur
   if (spec.kind != FeatureKind::angles && spec.kind != FeatureKind::positions) throw error("features: unknown feature kind");
   for (std::size_t c = 0; c < layout.channels.size(); ++c) widths_.push_back(channel_width(layout, spec.kind, c));
   size_ = skeleton_size(skeleton);
+  is_rotation_.resize(skeleton.dof_count());
+  for (std::size_t d = 0; d < skeleton.dof_count(); ++d) is_rotation_[d] = is_rotation(skeleton.dof_kind(d));
   fk_.resize(skeleton.joint_count());
 }
 
@@ -93,7 +95,7 @@ inline std::vector<std::size_t> FeatureExtractor::input_sizes() const {
   return s;
 }
 
-// One raw frame's channel values (all channels back to back, into scratch_b_), relocated by `turn` about the
+// One raw frame's angle features (all channels back to back, into scratch_b_), relocated by `turn` about the
 // segment's `origin` (the first frame's root position, or its root translation DOFs for angles),
 // angles unwrapped against prev_ (the previous raw frame's values), which it then updates.
 inline void FeatureExtractor::raw_frame(const Motion& m, std::size_t f, const Mat3& turn, Vec3 origin) {
@@ -104,19 +106,6 @@ inline void FeatureExtractor::raw_frame(const Motion& m, std::size_t f, const Ma
   std::vector<double>& out = scratch_b_;
   out.clear();
   const double inv = 1.0 / size_;
-  if (spec_.kind == FeatureKind::positions) {
-    forward_kinematics(*skeleton_, frame, std::span<JointTransform>(fk_));
-    const Vec3 root = fk_[0].position;
-    for (std::size_t c = 0; c < widths_.size(); ++c) {
-      for (const std::uint32_t j : bound_.channel_joints(c)) {
-        const Vec3 v = turn * (j == 0 ? root - origin : fk_[j].position - root) * inv;
-        out.push_back(v.x);
-        out.push_back(v.y);
-        out.push_back(v.z);
-      }
-    }
-    return;
-  }
   // Angles: the root's translation relative to the origin, turned; its rotation turned and
   // re-expressed as a continuous Euler triple in the root's own DOF order.
   const Joint& root = skeleton_->joint(0);
@@ -193,7 +182,8 @@ inline void FeatureExtractor::extract(const Motion& m, FrameRange range, std::sp
   }
 
   // Resample: output frame k at raw time first + k * span / (frames - 1), linear between the
-  // raw frames i0 = floor and i0 + 1. Raw frames are visited in increasing order, each once.
+  // raw frames i0 = floor and i0 + 1. For angles, raw frames are visited in increasing order,
+  // each once, and unwrapped against the previous one.
   const std::size_t frames = spec_.frames;
   const double span = static_cast<double>(range.last - range.first);
   std::size_t have_a = SIZE_MAX, have_b = SIZE_MAX;  // raw frames held in scratch_a_ / scratch_b_
@@ -203,7 +193,35 @@ inline void FeatureExtractor::extract(const Motion& m, FrameRange range, std::sp
     if (i0 > range.last) i0 = range.last;
     const double frac = (std::min)(1.0, t - static_cast<double>(i0 - range.first));
     const std::size_t i1 = (std::min)(i0 + 1, static_cast<std::size_t>(range.last));
-    // Bring raw frames i0 and i1 into (a, b).
+    if (spec_.kind == FeatureKind::positions) {
+      // Interpolate the pose (rotations along the shorter way round, translations linearly)
+      // and run forward kinematics once per output frame: half the work of interpolating the
+      // positions of two raw frames, and the same where the motion is smooth.
+      const std::span<const double> fa = m.frame(i0), fb = m.frame(i1);
+      pose_.resize(fa.size());
+      for (std::size_t d = 0; d < fa.size(); ++d) {
+        if (!std::isfinite(fa[d]) || !std::isfinite(fb[d])) {
+          throw error("features: frame " + std::to_string((std::isfinite(fa[d]) ? i1 : i0) + 1) +
+                      " has a value that is not finite");
+        }
+        const double delta = is_rotation_[d] ? detail::unwrap_degrees(fb[d], fa[d]) - fa[d] : fb[d] - fa[d];
+        pose_[d] = fa[d] + frac * delta;
+      }
+      forward_kinematics(*skeleton_, pose_, std::span<JointTransform>(fk_));
+      const Vec3 pelvis = fk_[0].position;
+      const double inv = 1.0 / size_;
+      for (std::size_t c = 0; c < widths_.size(); ++c) {
+        float* dst = out[c].data() + k * widths_[c];
+        for (const std::uint32_t j : bound_.channel_joints(c)) {
+          const Vec3 v = turn * (j == 0 ? pelvis - origin : fk_[j].position - pelvis) * inv;
+          *dst++ = static_cast<float>(v.x);
+          *dst++ = static_cast<float>(v.y);
+          *dst++ = static_cast<float>(v.z);
+        }
+      }
+      continue;
+    }
+    // Angles: bring raw frames i0 and i1 into (a, b).
     if (have_a != i0) {
       if (have_b == i0) {
         std::swap(scratch_a_, scratch_b_);

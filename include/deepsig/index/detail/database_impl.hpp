@@ -17,7 +17,6 @@ DEEPSIG_BEGIN_NAMESPACE
 
 namespace detail {
 
-inline constexpr std::size_t kDbHeaderSize = 24;  // magic, version, size, checksum
 inline constexpr std::size_t kDbMaxChannels = 64;
 inline constexpr std::size_t kDbMaxBits = 64;
 inline constexpr std::size_t kDbMaxName = 255;
@@ -28,12 +27,6 @@ inline constexpr std::size_t kDbMaxPath = 4096;
 // it stores all distances and selects by counting (distances are small integers).
 inline constexpr std::size_t kDbSmallK = 128;
 inline constexpr std::uint32_t kNoBound = 0xffffffffu;
-
-inline std::string db_hex32(std::uint32_t v) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "0x%08x", static_cast<unsigned>(v));
-  return buf;
-}
 
 // ---- the scan kernels ---------------------------------------------------------------------
 //
@@ -816,11 +809,7 @@ inline std::vector<std::uint32_t> MotionDatabase::channel_distances(std::span<co
 
 inline std::string serialize_database(const MotionDatabase& db) {
   BinaryWriter w;
-  w.put_bytes(kDatabaseMagic);
-  w.put_u32(kDatabaseFormatVersion);
-  w.put_u64(0);  // size placeholder, patched below
-  w.put_u32(0);  // CRC placeholder, patched below
-  w.put_u32(0);  // flags
+  put_file_header(w, kDatabaseMagic, kDatabaseFormatVersion);
   w.put_u32(static_cast<std::uint32_t>(db.channels()));
   w.put_u32(static_cast<std::uint32_t>(db.bits_per_channel()));
   for (const std::string& name : db.channel_names()) w.put_string(name);
@@ -847,38 +836,19 @@ inline std::string serialize_database(const MotionDatabase& db) {
     for (const std::uint32_t v : words) w.put_u32(v);
   }
   std::string bytes = w.take();
-  const auto size = static_cast<std::uint64_t>(bytes.size());
-  for (std::size_t i = 0; i < 8; ++i) bytes[12 + i] = static_cast<char>(static_cast<std::uint8_t>(size >> (8 * i)));
-  const std::uint32_t crc = crc32(std::string_view(bytes).substr(detail::kDbHeaderSize));
-  for (std::size_t i = 0; i < 4; ++i) bytes[20 + i] = static_cast<char>(static_cast<std::uint8_t>(crc >> (8 * i)));
+  seal_file(bytes);
   return bytes;
 }
 
 inline MotionDatabase parse_database(std::string_view bytes, const std::string& file) {
   BinaryReader r(bytes, file);
-  if (bytes.size() < kDatabaseMagic.size() || bytes.substr(0, kDatabaseMagic.size()) != kDatabaseMagic) {
-    r.fail(0, "not a deepsig database file (the first 8 bytes are not \"DSIGMTDB\")");
-  }
-  (void)r.bytes(kDatabaseMagic.size(), "magic");
-  const std::uint32_t version = r.u32("format version");
-  if (version != kDatabaseFormatVersion) {
-    r.fail(8, "unsupported database format version " + std::to_string(version) + " (this build reads version " +
-                  std::to_string(kDatabaseFormatVersion) + ")");
-  }
-  const std::uint64_t stated_size = r.u64("file size");
-  if (stated_size != bytes.size()) {
-    r.fail(12, std::string(stated_size > bytes.size() ? "truncated: " : "trailing data: ") + "the file has " +
-                   std::to_string(bytes.size()) + " bytes, its header says " + std::to_string(stated_size));
-  }
-  const std::uint32_t stored_crc = r.u32("checksum");
-  const std::uint32_t actual_crc = crc32(bytes.substr(detail::kDbHeaderSize));
-  if (stored_crc != actual_crc) {
-    r.fail(20, "checksum mismatch: stored " + detail::db_hex32(stored_crc) + ", computed " +
-                   detail::db_hex32(actual_crc) + " (the file is corrupted)");
-  }
+  (void)read_file_header(r, bytes, kDatabaseMagic, "database", [&](std::uint32_t version) {
+    if (version != kDatabaseFormatVersion) {
+      r.fail(8, "unsupported database format version " + std::to_string(version) + " (this build reads version " +
+                    std::to_string(kDatabaseFormatVersion) + ")");
+    }
+  });
   std::size_t at = r.position();
-  const std::uint32_t flags = r.u32("flags");
-  if (flags != 0) r.fail(at, "unknown flags " + detail::db_hex32(flags));
   at = r.position();
   const std::uint32_t channels = r.u32("channel count");
   const std::uint32_t bits = r.u32("bits per channel");

@@ -205,11 +205,7 @@ inline constexpr std::uint32_t kMaxLayerSize = 1u << 16;
 
 inline std::string serialize_model(const Model& m) {
   BinaryWriter w;
-  w.put_bytes(kModelMagic);
-  w.put_u32(kModelFormatVersion2);
-  w.put_u64(0);  // size, patched below
-  w.put_u32(0);  // CRC, patched below
-  w.put_u32(0);  // flags
+  put_file_header(w, kModelMagic, kModelFormatVersion2);
   const LayoutSpec& lay = m.layout();
   w.put_string(lay.name);
   w.put_u32(static_cast<std::uint32_t>(lay.channels.size()));
@@ -250,40 +246,23 @@ inline std::string serialize_model(const Model& m) {
     for (std::size_t l = 1; l < stack.layer_count(); ++l) detail::write_rbm(w, stack.upper(l));
   }
   std::string bytes = w.take();
-  const auto size = static_cast<std::uint64_t>(bytes.size());
-  for (std::size_t i = 0; i < 8; ++i) bytes[12 + i] = static_cast<char>(static_cast<std::uint8_t>(size >> (8 * i)));
-  const std::uint32_t crc = crc32(std::string_view(bytes).substr(detail::kModelHeaderSize));
-  for (std::size_t i = 0; i < 4; ++i) bytes[20 + i] = static_cast<char>(static_cast<std::uint8_t>(crc >> (8 * i)));
+  seal_file(bytes);
   return bytes;
 }
 
 inline Model parse_model_bytes(std::string_view bytes, const std::string& file) {
   BinaryReader r(bytes, file);
-  const std::string_view magic = r.bytes(kModelMagic.size(), "magic");
-  if (magic != kModelMagic) r.fail(0, "not a deepsig model file (the first 8 bytes are not \"DSIGMODL\")");
-  const std::uint32_t version = r.u32("format version");
-  if (version == kModelFormatVersion) {
-    r.fail(8, "a format version 1 model: it does not describe its layout's DOFs and features, so only a program "
-              "compiled with its MultiChannelEncoder type can load it (deepsig::load_model<Encoder>); retrain it "
-              "with this version to use it here");
-  }
-  if (version != kModelFormatVersion2) {
-    r.fail(8, "unsupported model format version " + std::to_string(version) + " (this build reads versions 1 and 2)");
-  }
-  const std::uint64_t stated_size = r.u64("file size");
-  if (stated_size != bytes.size()) {
-    r.fail(12, std::string(stated_size > bytes.size() ? "truncated: " : "trailing data: ") + "the file has " +
-                   std::to_string(bytes.size()) + " bytes, its header says " + std::to_string(stated_size));
-  }
-  const std::uint32_t stored_crc = r.u32("checksum");
-  const std::uint32_t actual_crc = crc32(bytes.substr(detail::kModelHeaderSize));
-  if (stored_crc != actual_crc) {
-    r.fail(20, "checksum mismatch: stored " + detail::hex32(stored_crc) + ", computed " + detail::hex32(actual_crc) +
-                   " (the file is corrupted)");
-  }
+  (void)read_file_header(r, bytes, kModelMagic, "model", [&](std::uint32_t version) {
+    if (version == kModelFormatVersion) {
+      r.fail(8, "a format version 1 model: it does not describe its layout's DOFs and features, so only a program "
+                "compiled with its MultiChannelEncoder type can load it (deepsig::load_model<Encoder>); retrain it "
+                "with this version to use it here");
+    }
+    if (version != kModelFormatVersion2) {
+      r.fail(8, "unsupported model format version " + std::to_string(version) + " (this build reads versions 1 and 2)");
+    }
+  });
   std::size_t at = r.position();
-  const std::uint32_t flags = r.u32("flags");
-  if (flags != 0) r.fail(at, "unknown flags " + detail::hex32(flags));
 
   LayoutSpec lay;
   lay.name = std::string(r.string(detail::kMaxModelName, "layout name"));

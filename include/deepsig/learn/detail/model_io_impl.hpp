@@ -8,7 +8,6 @@ DEEPSIG_BEGIN_NAMESPACE
 
 namespace detail {
 
-inline constexpr std::size_t kModelHeaderSize = 24;  // magic, version, size, checksum
 inline constexpr std::size_t kMaxModelName = 255;
 inline constexpr std::size_t kMaxModelChannels = 64;
 inline constexpr std::size_t kMaxModelLayers = 32;
@@ -151,11 +150,6 @@ void read_rbm(BinaryReader& r, Rbm<V>& rbm, const std::string& where) {
   check_finite(r, at, rbm.hidden_bias(), where + " hidden bias");
 }
 
-inline std::string hex32(std::uint32_t v) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "0x%08x", static_cast<unsigned>(v));
-  return buf;
-}
 
 }  // namespace detail
 
@@ -168,11 +162,7 @@ template <ModelEncoder E>
 std::string serialize_model(const E& encoder) {
   const detail::ModelShape shape = detail::shape_of<E>();
   BinaryWriter w;
-  w.put_bytes(kModelMagic);
-  w.put_u32(kModelFormatVersion);
-  w.put_u64(0);  // size placeholder, patched below
-  w.put_u32(0);  // CRC placeholder, patched below
-  w.put_u32(0);  // flags
+  put_file_header(w, kModelMagic, kModelFormatVersion);
   w.put_string(shape.layout);
   w.put_u32(static_cast<std::uint32_t>(shape.channel_dofs.size()));
   for (const auto d : shape.channel_dofs) w.put_u32(d);
@@ -194,39 +184,24 @@ std::string serialize_model(const E& encoder) {
     for (std::size_t l = 1; l < E::Stack::kLayers; ++l) detail::write_rbm(w, stack.upper(l));
   }
   std::string bytes = w.take();
-  const auto size = static_cast<std::uint64_t>(bytes.size());
-  for (std::size_t i = 0; i < 8; ++i) bytes[12 + i] = static_cast<char>(static_cast<std::uint8_t>(size >> (8 * i)));
-  const std::uint32_t crc = crc32(std::string_view(bytes).substr(detail::kModelHeaderSize));
-  for (std::size_t i = 0; i < 4; ++i) bytes[20 + i] = static_cast<char>(static_cast<std::uint8_t>(crc >> (8 * i)));
+  seal_file(bytes);
   return bytes;
 }
 
 template <ModelEncoder E>
 E parse_model(std::string_view bytes, const std::string& file) {
   BinaryReader r(bytes, file);
-  const std::string_view magic = r.bytes(kModelMagic.size(), "magic");
-  if (magic != kModelMagic) {
-    r.fail(0, "not a deepsig model file (the first 8 bytes are not \"DSIGMODL\")");
-  }
-  const std::uint32_t version = r.u32("format version");
-  if (version != kModelFormatVersion) {
-    r.fail(8, "unsupported model format version " + std::to_string(version) + " (this build reads version " +
-                  std::to_string(kModelFormatVersion) + ")");
-  }
-  const std::uint64_t stated_size = r.u64("file size");
-  if (stated_size != bytes.size()) {
-    r.fail(12, std::string(stated_size > bytes.size() ? "truncated: " : "trailing data: ") + "the file has " +
-                   std::to_string(bytes.size()) + " bytes, its header says " + std::to_string(stated_size));
-  }
-  const std::uint32_t stored_crc = r.u32("checksum");
-  const std::uint32_t actual_crc = crc32(bytes.substr(detail::kModelHeaderSize));
-  if (stored_crc != actual_crc) {
-    r.fail(20, "checksum mismatch: stored " + detail::hex32(stored_crc) + ", computed " +
-                   detail::hex32(actual_crc) + " (the file is corrupted)");
-  }
+  (void)read_file_header(r, bytes, kModelMagic, "model", [&](std::uint32_t version) {
+    if (version == kModelFormatVersion + 1) {
+      r.fail(8, "a format version 2 model (a run-time deepsig::Model with its layout and features): load it with "
+                "deepsig::read_model or deepsig::parse_model_bytes (learn/model.hpp)");
+    }
+    if (version != kModelFormatVersion) {
+      r.fail(8, "unsupported model format version " + std::to_string(version) + " (this build reads version " +
+                    std::to_string(kModelFormatVersion) + ")");
+    }
+  });
   std::size_t at = r.position();
-  const std::uint32_t flags = r.u32("flags");
-  if (flags != 0) r.fail(at, "unknown flags " + detail::hex32(flags));
 
   detail::ModelShape shape;
   shape.layout = std::string(r.string(detail::kMaxModelName, "layout name"));
