@@ -2,6 +2,8 @@
 //
 //   deepsig train DATA... -o MODEL [--features angles|positions] [--segments SPEC] [--epochs N]
 //                 [--finetune N] [--seed S] [--threads N]
+//                 (defaults: positions, windows:120:30, 50 epochs, 10 of fine-tuning; the
+//                 paper's recipe is --features angles --segments auto --finetune 0)
 //   deepsig index --model MODEL DATA... -o DB [--segments SPEC]
 //   deepsig query --db DB --model MODEL FILE [--frames A:B] [-k 7] [--channels a,b] [--weights w,...]
 //                 [--radius R] [--segments auto|clip] [--json]

@@ -36,12 +36,15 @@ int cmd_train(const Args& a_in) {
   const std::string kind_name = a.value_or("features", "positions");
   const auto kind = deepsig::parse_feature_kind(kind_name);
   if (!kind) throw usage_error("--features must be angles or positions, got '" + kind_name + "'");
-  const SegmentSpec segments = parse_segment_spec(a.value_or("segments", "auto"));
+  // The defaults are the variant that retrieves best in docs/evaluation.md: positions features,
+  // overlapping windows as training segments, 50 epochs of CD-1 and 10 of fine-tuning. The
+  // paper's recipe is --features angles --segments auto --finetune 0.
+  const SegmentSpec segments = parse_segment_spec(a.value_or("segments", "windows:120:30"));
   if (a.positional.empty() && segments.kind != SegmentSpec::Kind::table) {
     throw usage_error("train needs DATA (files or folders)");
   }
   const auto epochs = static_cast<std::uint32_t>(a.count("epochs", 50, 1, 100000));
-  const auto finetune = static_cast<std::uint32_t>(a.count("finetune", 0, 0, 100000));
+  const auto finetune = static_cast<std::uint32_t>(a.count("finetune", 10, 0, 100000));
   const std::uint64_t seed = a.count("seed", 1, 0, ~std::size_t{0});
   const unsigned hw = (std::max)(1u, std::thread::hardware_concurrency());
   const auto threads = static_cast<unsigned>(a.count("threads", hw, 1, 1024));
@@ -101,9 +104,10 @@ int cmd_train(const Args& a_in) {
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   char buf[512];
   std::snprintf(buf, sizeof buf, "wrote %s: layout %s, %s features x %u frames, layers %s (%zu-bit signatures), "
-                "%u epochs, seed %llu, %zu segments, %s",
+                "%u epochs + %u fine-tuning, seed %llu, %zu segments, %s",
                 output.string().c_str(), layout.name.c_str(), kind_name.c_str(), features.frames,
-                model.layers_string().c_str(), model.signature_bits(), epochs, static_cast<unsigned long long>(seed),
+                model.layers_string().c_str(), model.signature_bits(), epochs, finetune,
+                static_cast<unsigned long long>(seed),
                 corpus.features.rows(), format_seconds(secs).c_str());
   progress.done(buf);
   return corpus.failed ? 2 : 0;

@@ -26,7 +26,7 @@ const Trained& trained() {
     x.dir = tmp_dir("retrieval-" + std::to_string(::getpid()));
     x.model = quoted(x.dir / "m.dsm");
     x.db = quoted(x.dir / "m.dsdb");
-    CliResult r = run_cli("train " + sample("cmu/amc") + " --epochs 2 --seed 3 -o " + x.model, x.dir);
+    CliResult r = run_cli("train " + sample("cmu/amc") + " --epochs 2 --finetune 1 --seed 3 -o " + x.model, x.dir);
     EXPECT_EQ(r.status, 0) << r.err;
     r = run_cli("index --model " + x.model + " " + sample("cmu/amc") + " -o " + x.db, x.dir);
     EXPECT_EQ(r.status, 0) << r.err;
@@ -183,7 +183,7 @@ TEST(RetrievalCli, TheSharedCorpusEndToEnd) {
   const std::string model = quoted(dir / "cmu.dsm"), db = quoted(dir / "cmu.dsdb");
   // Subject 13 has no ASF in the corpus: its three trials are reported and skipped, the
   // commands go on with the other 110 clips and exit with status 2 at the end.
-  CliResult r = run_cli("train " + cmu + " --epochs 3 -o " + model, dir);
+  CliResult r = run_cli("train " + cmu + " --epochs 3 --finetune 1 -o " + model, dir);
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_NE(r.err.find("13_29.amc: error: no ASF found"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("from 110 clips"), std::string::npos) << r.err;
