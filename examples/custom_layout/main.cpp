@@ -29,6 +29,7 @@
 #include <system_error>
 #include <vector>
 
+#include "deepsig/features/features.hpp"
 #include "deepsig/io/bvh.hpp"
 #include "deepsig/motion/layout.hpp"
 
@@ -86,11 +87,23 @@ struct CmuBvhLayout {
                    zyx("LowerBack"), zyx("Spine"), zyx("Spine1")));                // torso
   static constexpr auto channels = deepsig::make_channels(std::array<ChannelSpec, 5>{
       {{"left_arm", 7}, {"right_arm", 7}, {"left_leg", 6}, {"right_leg", 6}, {"torso", 15}}});
+  // The joints of `positions` features (docs/features.md): shoulder, elbow, wrist and hand of
+  // each arm; hip, knee, ankle and toes of each leg; the root (its trajectory), spine, neck and
+  // head for the torso. A joint sits at the start of its bone.
+  static constexpr std::array<std::string_view, 21> channel_joints{{
+      "LeftArm", "LeftForeArm", "LeftHand", "LeftFingerBase",
+      "RightArm", "RightForeArm", "RightHand", "RightFingerBase",
+      "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase",
+      "RightUpLeg", "RightLeg", "RightFoot", "RightToeBase",
+      "Hips", "Spine", "Spine1", "Neck1", "Head"}};
+  static constexpr auto joint_channels = deepsig::make_channels(std::array<ChannelSpec, 5>{
+      {{"left_arm", 4}, {"right_arm", 4}, {"left_leg", 4}, {"right_leg", 4}, {"torso", 5}}});
 };
 
 static_assert(deepsig::SkeletonLayout<CmuBvhLayout>);
 static_assert(deepsig::layout_is_valid<CmuBvhLayout>());
 static_assert(deepsig::kChannelDofCount<CmuBvhLayout> == 41);
+static_assert(deepsig::HasChannelJoints<CmuBvhLayout> && deepsig::joint_channels_are_valid<CmuBvhLayout>());
 
 }  // namespace
 
@@ -115,6 +128,11 @@ int main(int argc, char** argv) {
                 std::string(CmuBvhLayout::name).c_str(), deepsig::kChannelCount<CmuBvhLayout>,
                 deepsig::kChannelDofCount<CmuBvhLayout>, deepsig::kLayoutDofCount<CmuBvhLayout>,
                 clip.skeleton.name().c_str(), clip.skeleton.joint_count(), clip.motion.frames());
+    // The same layout at run time (what a model file stores) gives positions features too.
+    const deepsig::LayoutSpec spec = deepsig::make_layout_spec<CmuBvhLayout>();
+    const deepsig::FeatureExtractor fx(spec, deepsig::FeatureSpec{deepsig::FeatureKind::positions, 50}, clip.skeleton);
+    std::printf("positions features: %zu, %zu, %zu, %zu, %zu values per segment\n", fx.input_size(0), fx.input_size(1),
+                fx.input_size(2), fx.input_size(3), fx.input_size(4));
     if (frame >= clip.motion.frames()) {
       std::fprintf(stderr, "custom_layout: frame %zu out of range (the file has %zu)\n", frame, clip.motion.frames());
       return 1;

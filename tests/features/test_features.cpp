@@ -5,6 +5,7 @@
 #include <deepsig/features/features.hpp>
 #include <deepsig/io/amc.hpp>
 #include <deepsig/io/asf.hpp>
+#include <deepsig/io/bvh.hpp>
 #include <deepsig/motion/cmu_layout.hpp>
 #include <deepsig/motion/layout_spec.hpp>
 
@@ -174,6 +175,59 @@ TEST(Features, BadRangesAndSkeletonsThrow) {
   // Angles need no joints, so the missing joint alone does not matter there.
   spec.channels[0].dofs[0].bone = "lclavicle";
   EXPECT_NO_THROW(FeatureExtractor(spec, FeatureSpec{FeatureKind::angles, 50}, walk().skeleton));
+}
+
+// The CMU BVH rig (cgspeed names, Z-Y-X rotation channels on every joint) as a run-time layout:
+// any layout works, not only the compile-time CmuLayout.
+LayoutSpec bvh_spec() {
+  LayoutSpec s;
+  s.name = "cmu_bvh_test";
+  auto zyx = [](ChannelSpecRt& ch, const std::string& joint) {
+    for (const DofKind k : {DofKind::rz, DofKind::ry, DofKind::rx}) ch.dofs.push_back({joint, k});
+  };
+  auto add = [&](const std::string& name, std::vector<std::string> rotating, std::vector<std::string> joints) {
+    ChannelSpecRt ch;
+    ch.name = name;
+    if (name == "torso")
+      for (const DofKind k : {DofKind::tx, DofKind::ty, DofKind::tz}) ch.dofs.push_back({"Hips", k});
+    for (const std::string& j : rotating) zyx(ch, j);
+    for (const DofSpec& d : ch.dofs) ch.velocity_weights.push_back(is_rotation(d.kind) ? 1.0f : 0.0f);
+    ch.joints = std::move(joints);
+    s.channels.push_back(std::move(ch));
+  };
+  add("left_arm", {"LeftArm", "LeftForeArm"}, {"LeftArm", "LeftForeArm", "LeftHand", "LeftFingerBase"});
+  add("right_arm", {"RightArm", "RightForeArm"}, {"RightArm", "RightForeArm", "RightHand", "RightFingerBase"});
+  add("left_leg", {"LeftUpLeg", "LeftLeg"}, {"LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase"});
+  add("right_leg", {"RightUpLeg", "RightLeg"}, {"RightUpLeg", "RightLeg", "RightFoot", "RightToeBase"});
+  add("torso", {"Hips", "LowerBack", "Spine", "Spine1"}, {"Hips", "Spine", "Spine1", "Neck1", "Head"});
+  return s;
+}
+
+TEST(Features, BothKindsWorkOnABvhRigWithItsOwnLayout) {
+  Loaded l;
+  Clip clip = read_bvh(kSample / "cmu/bvh/01_01.bvh");
+  l.skeleton = clip.skeleton;
+  l.motion = clip.motion;
+  const LayoutSpec spec = bvh_spec();
+  for (const FeatureKind kind : {FeatureKind::angles, FeatureKind::positions}) {
+    FeatureExtractor fx(spec, FeatureSpec{kind, 50}, l.skeleton);
+    EXPECT_EQ(fx.input_size(2), kind == FeatureKind::angles ? 6u * 50 : 12u * 50);
+    FeatureSet set(fx.input_sizes());
+    fx.extract_all(l.motion, std::vector<FrameRange>{{100, 299}, {1000, 1119}}, set);
+    ASSERT_EQ(set.rows(), 2u);
+    for (std::size_t c = 0; c < 5; ++c)
+      for (const float v : set.row(c, 1)) ASSERT_TRUE(std::isfinite(v));
+    // Moved and turned in the room: the same features (the BVH root rotates Z-Y-X, in matrix order).
+    const Loaded m = moved(l, 70.0, Vec3{-20.0, 0.0, 55.0});
+    FeatureExtractor fx2(spec, FeatureSpec{kind, 50}, m.skeleton);
+    FeatureSet set2(fx2.input_sizes());
+    fx2.extract_all(m.motion, std::vector<FrameRange>{{100, 299}, {1000, 1119}}, set2);
+    for (std::size_t c = 0; c < 5; ++c) {
+      for (std::size_t i = 0; i < set.row(c, 0).size(); ++i) {
+        ASSERT_NEAR(set.row(c, 0)[i], set2.row(c, 0)[i], 2e-3) << feature_kind_name(kind) << " channel " << c << " " << i;
+      }
+    }
+  }
 }
 
 TEST(Features, FeatureSetCollectsRows) {

@@ -402,6 +402,8 @@ TEST(CustomLayoutExample, PrintsThePartitionAndAFrame) {
   text << in.rdbuf();
   EXPECT_NE(text.str().find("layout cmu_bvh31: 5 channels, 41 of 96 DOFs"), std::string::npos) << text.str();
   EXPECT_NE(text.str().find("LeftUpLeg.rz=-17"), std::string::npos) << text.str();
+  EXPECT_NE(text.str().find("positions features: 600, 600, 600, 600, 750 values per segment"), std::string::npos)
+      << text.str();
   // A rig without the layout's bones fails with the library's message.
   const std::string bad = std::string("\"") + DEEPSIG_CUSTOM_LAYOUT_PATH + "\" \"" +
                           (*data / "cmu/bvh/131_01.bvh").string() + "\" 2> \"" + out.string() + "\"";
