@@ -183,10 +183,7 @@ void index_corpus(benchmark::State& state, bool full) {
         continue;
       }
       FeatureExtractor fx(model.layout(), model.features(), it->second);
-      VelocityWeights w;
-      w.dofs.assign(fx.bound().weighted_dofs().begin(), fx.bound().weighted_dofs().end());
-      w.weights.assign(fx.bound().weights().begin(), fx.bound().weights().end());
-      const std::vector<FrameRange> cuts = auto_segments(m, w);
+      const std::vector<FrameRange> cuts = auto_segments(m, velocity_weights(fx.bound()));
       FeatureSet set(fx.input_sizes());
       fx.extract_all(m, cuts, set);
       std::vector<std::uint32_t> sig(set.rows() * model.words_per_signature());

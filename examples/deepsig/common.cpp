@@ -226,12 +226,7 @@ SegmentSpec parse_segment_spec(const std::string& s) {
 
 std::vector<deepsig::FrameRange> cut(const deepsig::Motion& m, const deepsig::BoundLayout& bound, const SegmentSpec& spec) {
   switch (spec.kind) {
-    case SegmentSpec::Kind::automatic: {
-      deepsig::VelocityWeights w;
-      w.dofs.assign(bound.weighted_dofs().begin(), bound.weighted_dofs().end());
-      w.weights.assign(bound.weights().begin(), bound.weights().end());
-      return deepsig::auto_segments(m, w);
-    }
+    case SegmentSpec::Kind::automatic: return deepsig::auto_segments(m, deepsig::velocity_weights(bound));
     case SegmentSpec::Kind::clip: return deepsig::whole_clip(m.frames());
     case SegmentSpec::Kind::windows: return deepsig::fixed_windows(m.frames(), spec.length, spec.hop);
     case SegmentSpec::Kind::table: break;

@@ -8,6 +8,7 @@
 #include <deepsig/io/bvh.hpp>
 #include <deepsig/motion/cmu_layout.hpp>
 #include <deepsig/motion/layout_spec.hpp>
+#include <deepsig/motion/segment.hpp>
 
 #include <gtest/gtest.h>
 
@@ -228,6 +229,15 @@ TEST(Features, BothKindsWorkOnABvhRigWithItsOwnLayout) {
       }
     }
   }
+}
+
+TEST(Features, RunTimeLayoutGivesTheCompileTimeVelocityWeights) {
+  const BoundLayout bound(make_layout_spec<CmuLayout>(), walk().skeleton, false);
+  const VelocityWeights rt = velocity_weights(bound);
+  const VelocityWeights ct = velocity_weights(LayoutMap<CmuLayout>(walk().skeleton));
+  EXPECT_EQ(rt.dofs, ct.dofs);
+  EXPECT_EQ(rt.weights, ct.weights);
+  EXPECT_EQ(rt.dofs.size(), 34u);  // 37 channel DOFs less the root's 3 translations
 }
 
 TEST(Features, FeatureSetCollectsRows) {

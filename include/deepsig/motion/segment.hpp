@@ -41,6 +41,7 @@
 #include "deepsig/config.hpp"
 #include "deepsig/motion/frame_range.hpp"
 #include "deepsig/motion/layout.hpp"
+#include "deepsig/motion/layout_spec.hpp"
 #include "deepsig/motion/motion.hpp"
 #include "deepsig/motion/skeleton.hpp"
 
@@ -76,6 +77,13 @@ struct VelocityWeights {
 /// weight 0 are always left out. Order: channel_dofs order. Never throws except bad_alloc.
 template <SkeletonLayout L>
 VelocityWeights velocity_weights(const LayoutMap<L>& map);
+
+/// The same for a run-time layout bound to a skeleton (motion/layout_spec.hpp): its channel
+/// DOFs with a positive weight that are rotations, with their weights.
+inline VelocityWeights velocity_weights(const BoundLayout& bound) {
+  return VelocityWeights{{bound.weighted_dofs().begin(), bound.weighted_dofs().end()},
+                         {bound.weights().begin(), bound.weights().end()}};
+}
 
 /// The weighted speed of every frame, in weighted degrees per second:
 ///   speed[f] = sum_k weights[k] * |wrap(m(f, dofs[k]) - m(f-1, dofs[k]))| * m.fps()
