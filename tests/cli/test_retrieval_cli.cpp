@@ -7,7 +7,6 @@
 #include <unistd.h>
 
 #include <cstdlib>
-#include <regex>
 
 using namespace cli_test;
 
@@ -33,6 +32,14 @@ const Trained& trained() {
     return x;
   }();
   return t;
+}
+
+// The number after `key` at or after position `from` in a JSON text (std::regex is avoided:
+// GCC 12 reports false -Wmaybe-uninitialized warnings inside it under the sanitizers).
+double number_after(const std::string& s, const std::string& key, std::size_t from = 0) {
+  const std::size_t at = s.find(key, from);
+  if (at == std::string::npos) return -1.0;
+  return std::strtod(s.c_str() + at + key.size(), nullptr);
 }
 
 std::size_t count(const std::string& s, const std::string& what) {
@@ -73,9 +80,18 @@ TEST(RetrievalCli, EverySegmentFindsItselfFirst) {
   EXPECT_EQ(count(r.out, "\"results\": [{\"rank\": 1, \"distance\": 0, \"channel_distances\": [0, 0, 0, 0, 0]"),
             queries + 1)
       << r.out;
-  const std::regex self(R"(\"distance\": 0, \"channel_distances\": \[0, 0, 0, 0, 0\], \"clip\": \"[^\"]*16_15\.amc\", \"start_frame\": (\d+), \"end_frame\": (\d+), \"segment\": \d+\}[,\]])");
+  // Per-query entries (the flat list's entries end with "query" after "segment").
+  const std::string zero = "\"distance\": 0, \"channel_distances\": [0, 0, 0, 0, 0], \"clip\": \"";
   std::size_t found = 0;
-  for (auto it = std::sregex_iterator(r.out.begin(), r.out.end(), self); it != std::sregex_iterator(); ++it) ++found;
+  for (std::size_t at = r.out.find(zero); at != std::string::npos; at = r.out.find(zero, at + 1)) {
+    const std::size_t clip_end = r.out.find('"', at + zero.size());
+    const std::string clip = r.out.substr(at + zero.size(), clip_end - at - zero.size());
+    const std::size_t seg = r.out.find("\"segment\": ", clip_end);
+    std::size_t end = seg + 11;
+    while (end < r.out.size() && r.out[end] >= '0' && r.out[end] <= '9') ++end;
+    const bool per_query = end + 1 < r.out.size() && r.out[end] == '}' && (r.out[end + 1] == ',' || r.out[end + 1] == ']');
+    if (per_query && clip.size() >= 9 && clip.compare(clip.size() - 9, 9, "16_15.amc") == 0) ++found;
+  }
   EXPECT_GE(found, queries) << r.out;  // once per query (its own segment), in the per-query lists
   // The document holds every key the README promises.
   for (const char* key : {"\"queries\": ", "\"results\": ", "\"rank\": ", "\"distance\": ", "\"channel_distances\": ",
@@ -161,17 +177,18 @@ TEST(RetrievalCli, EvalRetrievalReportsEveryMethod) {
                               t.dir);
   ASSERT_EQ(r.status, 0) << r.err;
   for (const char* name : {"deep", "simhash", "pcasign", "euclidean", "dtw", "random"}) {
-    const std::regex entry(std::string(R"(\{\"name\": \")") + name +
-                           R"(\", \"p_at_1\": ([0-9.]+), \"p_at_7\": ([0-9.]+), \"map\": ([0-9.]+), \"queries\": 6)");
-    std::smatch m;
-    ASSERT_TRUE(std::regex_search(r.out, m, entry)) << name << "\n" << r.out;
-    for (int g = 1; g <= 3; ++g) {
-      const double v = std::stod(m[g].str());
-      EXPECT_GE(v, 0.0);
-      EXPECT_LE(v, 1.0);
+    const std::size_t at = r.out.find(std::string("{\"name\": \"") + name + "\", \"p_at_1\": ");
+    ASSERT_NE(at, std::string::npos) << name << "\n" << r.out;
+    const double p1 = number_after(r.out, "\"p_at_1\": ", at);
+    const double p7 = number_after(r.out, "\"p_at_7\": ", at);
+    const double map = number_after(r.out, "\"map\": ", at);
+    EXPECT_EQ(number_after(r.out, "\"queries\": ", at), 6.0) << name;
+    for (const double v : {p1, p7, map}) {
+      EXPECT_GE(v, 0.0) << name;
+      EXPECT_LE(v, 1.0) << name;
     }
     // One relevant item among 5 candidates: P@7 is exactly 1/7.
-    EXPECT_NEAR(std::stod(m[2].str()), 1.0 / 7.0, 1e-6) << name;
+    EXPECT_NEAR(p7, 1.0 / 7.0, 1e-6) << name;
   }
 }
 
