@@ -325,7 +325,7 @@ TEST(ProjectionCoder, ShapesAreValidated) {
   const Views one = {a.view()};
   const Views swapped = {b.view(), a.view()};
   SimHashCoder sh;
-  EXPECT_THROW(sh.encode(ok), deepsig::training_error);  // not fitted
+  EXPECT_THROW((void)sh.encode(ok), deepsig::training_error);  // not fitted
   EXPECT_THROW(sh.fit(rows_differ, 16, 1), deepsig::training_error);
   EXPECT_THROW(sh.fit(ok, 0, 1), deepsig::training_error);
   EXPECT_THROW(sh.fit(Views{}, 16, 1), deepsig::training_error);
@@ -333,9 +333,9 @@ TEST(ProjectionCoder, ShapesAreValidated) {
   const Views empty_rows = {none.view()};
   EXPECT_THROW(sh.fit(empty_rows, 16, 1), deepsig::training_error);
   sh.fit(ok, 16, 1);
-  EXPECT_THROW(sh.encode(one), deepsig::training_error);          // channel count
-  EXPECT_THROW(sh.encode(rows_differ), deepsig::training_error);  // rows differ
-  EXPECT_THROW(sh.encode(swapped), deepsig::training_error);      // feature counts
+  EXPECT_THROW((void)sh.encode(one), deepsig::training_error);          // channel count
+  EXPECT_THROW((void)sh.encode(rows_differ), deepsig::training_error);  // rows differ
+  EXPECT_THROW((void)sh.encode(swapped), deepsig::training_error);      // feature counts
   std::vector<std::uint32_t> out(30 * sh.words_per_code() - 1);
   EXPECT_THROW(sh.encode(ok, out), deepsig::training_error);  // output size
   out.resize(30 * sh.words_per_code());
@@ -343,12 +343,12 @@ TEST(ProjectionCoder, ShapesAreValidated) {
   Matrix<float> bad = a;
   bad(3, 2) = std::numeric_limits<float>::quiet_NaN();
   const Views with_nan = {bad.view(), b.view()};
-  EXPECT_THROW(sh.encode(with_nan), deepsig::training_error);
+  EXPECT_THROW((void)sh.encode(with_nan), deepsig::training_error);
   EXPECT_THROW(sh.fit(with_nan, 16, 1), deepsig::training_error);
   PcaSignCoder pca;
   EXPECT_THROW(pca.fit(ok, 6), deepsig::training_error);  // channel 1 has only 5 features
   EXPECT_NO_THROW(pca.fit(ok, 5));
-  EXPECT_THROW(pca.encode(one), deepsig::training_error);
+  EXPECT_THROW((void)pca.encode(one), deepsig::training_error);
 }
 
 TEST(PcaSignCoder, FitTime750Features) {
