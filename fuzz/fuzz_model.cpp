@@ -65,12 +65,7 @@ void parse_any(std::string_view bytes) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::string bytes(reinterpret_cast<const char*>(data), size);
 #if defined(DEEPSIG_FUZZ_RESEAL) && DEEPSIG_FUZZ_RESEAL
-  if (bytes.size() >= 24) {
-    const auto n = static_cast<std::uint64_t>(bytes.size());
-    for (std::size_t i = 0; i < 8; ++i) bytes[12 + i] = static_cast<char>(static_cast<std::uint8_t>(n >> (8 * i)));
-    const std::uint32_t crc = deepsig::crc32(std::string_view(bytes).substr(24));
-    for (std::size_t i = 0; i < 4; ++i) bytes[20 + i] = static_cast<char>(static_cast<std::uint8_t>(crc >> (8 * i)));
-  }
+  if (bytes.size() >= deepsig::kFileHeaderSize) deepsig::seal_file(bytes);
 #endif
   parse_as<TinyEncoder>(bytes);
   parse_as<deepsig::MultiChannelEncoder<deepsig::CmuLayout>>(bytes);
