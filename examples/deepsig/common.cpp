@@ -281,10 +281,9 @@ Corpus build_corpus(const std::vector<std::string>& inputs, const SegmentSpec& s
                     const deepsig::FeatureSpec& features, const std::optional<fs::path>& asf, double fps,
                     Progress& progress) {
   Corpus corpus;
-  {
-    deepsig::Model probe(layout, features, {1});
-    corpus.features = deepsig::FeatureSet(probe.input_sizes());
-  }
+  std::vector<std::size_t> sizes;
+  for (std::size_t c = 0; c < layout.channel_count(); ++c) sizes.push_back(deepsig::channel_input_size(layout, features, c));
+  corpus.features = deepsig::FeatureSet(std::move(sizes));
   // The files and, for a table, each file's rows.
   std::vector<fs::path> files;
   std::map<fs::path, std::vector<deepsig::SegmentRow>> rows;

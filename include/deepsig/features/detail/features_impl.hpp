@@ -76,6 +76,20 @@ inline double heading_degrees(const Mat3& r) noexcept {
   if (hx == 0.0 && hz == 0.0) return 0.0;
   return std::atan2(-hz, hx) * kRadToDeg;
 }
+
+// The axes of a joint's three rotation DOFs in matrix-product order.
+inline std::array<Axis, 3> rotation_axes(const Joint& j) noexcept {
+  std::array<Axis, 3> axes{};
+  for (std::size_t i = 0; i < 3; ++i) axes[i] = dof_axis(j.dofs[j.rotation_order[i]]);
+  return axes;
+}
+
+// M of a joint whose local rotation C M C^T is turned by `turn` (the product of its rotation
+// DOFs that gives turn * C M C^T), for re-expressing it as Euler angles in the joint's order.
+inline Mat3 turned_motion_rotation(const Joint& j, std::span<const double> frame, const Mat3& turn) noexcept {
+  const Mat3 r = turn * local_rotation(j, frame);
+  return j.axis_degrees == Vec3{} ? r : j.axis.transposed() * r * j.axis;
+}
 }  // namespace detail
 
 inline FeatureExtractor::FeatureExtractor(const LayoutSpec& layout, const FeatureSpec& spec, const Skeleton& skeleton)
@@ -115,11 +129,8 @@ inline void FeatureExtractor::raw_frame(const Motion& m, std::size_t f, const Ma
   for (std::uint8_t k = 0; k < root.dof_count; ++k)
     if (!is_rotation(root.dofs[k])) root_values[k] = t[static_cast<int>(dof_axis(root.dofs[k]))];
   if (root.rotation_count == 3) {
-    const Mat3 r = turn * local_rotation(root, frame);
-    const Mat3 mrot = root.axis_degrees == Vec3{} ? r : root.axis.transposed() * r * root.axis;
-    std::array<Axis, 3> axes{};
-    for (std::size_t i = 0; i < 3; ++i) axes[i] = dof_axis(root.dofs[root.rotation_order[i]]);
-    prev_root_euler_ = detail::continuous_euler(mrot, axes, prev_root_euler_);
+    prev_root_euler_ = detail::continuous_euler(detail::turned_motion_rotation(root, frame, turn),
+                                                detail::rotation_axes(root), prev_root_euler_);
     for (std::size_t i = 0; i < 3; ++i) root_values[root.rotation_order[i]] = prev_root_euler_[i];
   }
   std::size_t p = 0;
@@ -173,11 +184,7 @@ inline void FeatureExtractor::extract(const Motion& m, FrameRange range, std::sp
     // The turned root rotation continues from the principal Euler triple of the turned first
     // frame, which is the same wherever the clip was in the room (the raw values are not).
     if (root.rotation_count == 3) {
-      const Mat3 r = turn * local_rotation(root, first);
-      const Mat3 mrot = root.axis_degrees == Vec3{} ? r : root.axis.transposed() * r * root.axis;
-      std::array<Axis, 3> axes{};
-      for (std::size_t i = 0; i < 3; ++i) axes[i] = dof_axis(root.dofs[root.rotation_order[i]]);
-      prev_root_euler_ = to_euler(mrot, axes);
+      prev_root_euler_ = to_euler(detail::turned_motion_rotation(root, first, turn), detail::rotation_axes(root));
     }
   }
 
