@@ -13,6 +13,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "bench_kernel_set.hpp"
+
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -60,6 +62,7 @@ std::int64_t input_bytes_per_segment() {
 }
 
 void BM_EncodeBatch(benchmark::State& state) {
+  const BenchKernelSet isa(state, state.range(2));
   const Fixture& f = fixture();
   const auto n = static_cast<std::size_t>(state.range(0));
   const bool reuse = state.range(1) != 0;
@@ -78,12 +81,10 @@ void BM_EncodeBatch(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(n));
   state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(n) * input_bytes_per_segment());
 }
+// Arguments: segments, reuse_workspace, isa (0 baseline, 1 avx2, 2 avx512).
 BENCHMARK(BM_EncodeBatch)
-    ->Args({256, 0})
-    ->Args({256, 1})
-    ->Args({kSegments, 0})
-    ->Args({kSegments, 1})
-    ->ArgNames({"segments", "reuse_workspace"})
+    ->ArgsProduct({{256, static_cast<std::int64_t>(kSegments)}, {0, 1}, {0, 1, 2}})
+    ->ArgNames({"segments", "reuse_workspace", "isa"})
     ->Unit(benchmark::kMillisecond);
 
 // Training the whole paper configuration once: 5 channels x 4 layers x 50 epochs of greedy
@@ -106,6 +107,7 @@ void BM_TrainPaperEncoder(benchmark::State& state) {
 BENCHMARK(BM_TrainPaperEncoder)->Arg(1)->Arg(2)->ArgName("threads")->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 
 void BM_EncodeOneByOne(benchmark::State& state) {
+  const BenchKernelSet isa(state, state.range(0));
   const Fixture& f = fixture();
   const std::size_t n = 2000;
   deepsig::EncoderWorkspace work;
@@ -120,7 +122,7 @@ void BM_EncodeOneByOne(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(n));
   state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(n) * input_bytes_per_segment());
 }
-BENCHMARK(BM_EncodeOneByOne)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodeOneByOne)->DenseRange(0, 2)->ArgName("isa")->Unit(benchmark::kMillisecond);
 
 #if defined(DEEPSIG_HAVE_EIGEN)
 using RowMat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;

@@ -3,7 +3,11 @@
 // 16045-segment database), against the plain triple loop and Eigen in the same binary.
 //
 // Counter GFLOPS = 2 m n k / time / 1e9 (items_per_second counts the same flops).
-// Names: gemm/<impl>/<form>/<m>x<k>x<n>[/threads:t], op(A) m x k, op(B) k x n.
+// Names: gemm/<impl>/<form>/<m>x<k>x<n>[/threads:t], op(A) m x k, op(B) k x n. Our kernels run
+// once per kernel set the CPU supports (gemm/ours-<set>/..., capped with set_max_kernel_set, so
+// one default-flags binary shows every set side by side); "gemm/ours/" is the set chosen at run
+// time. Threaded runs come twice: threads:2 starts threads per call (GemmOptions::threads
+// alone), threads:2/workers reuses a caller-owned GemmWorkers.
 #include <deepsig/math/gemm.hpp>
 
 #include <benchmark/benchmark.h>
@@ -37,10 +41,19 @@ Operands make(Form f, std::size_t m, std::size_t k, std::size_t n) {
   return o;
 }
 
+// Caps the kernel set for one benchmark and restores the previous cap.
+struct KernelCap {
+  explicit KernelCap(deepsig::KernelSet s) : old(deepsig::set_max_kernel_set(s)) {}
+  ~KernelCap() { deepsig::set_max_kernel_set(old); }
+  deepsig::KernelSet old;
+};
+
 void bm_gemm(benchmark::State& state, Impl impl, Form f, std::size_t m, std::size_t k, std::size_t n,
-             unsigned threads) {
+             unsigned threads, deepsig::KernelSet ks, bool pooled) {
+  const KernelCap cap(ks);
   Operands o = make(f, m, k, n);
-  const deepsig::GemmOptions opt{threads};
+  deepsig::GemmWorkers workers(pooled ? threads : 1);
+  const deepsig::GemmOptions opt{threads, pooled ? &workers : nullptr};
 #if defined(DEEPSIG_HAVE_EIGEN)
   using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   Eigen::setNbThreads(1);
@@ -99,19 +112,26 @@ int register_all() {
   for (const Shape& s : kShapes) {
     const std::string shape = std::string(s.form_name) + "/" + std::to_string(s.m) + "x" + std::to_string(s.k) + "x" +
                               std::to_string(s.n);
-    auto add = [&](const char* impl_name, Impl impl, unsigned threads) {
-      std::string name = std::string("gemm/") + impl_name + "/" + shape;
-      if (impl == Impl::ours) name += "/threads:" + std::to_string(threads);
-      auto* b = benchmark::RegisterBenchmark(name.c_str(), bm_gemm, impl, s.form, s.m, s.k, s.n, threads);
+    auto add = [&](const std::string& impl_name, Impl impl, unsigned threads, deepsig::KernelSet ks, bool pooled) {
+      std::string name = "gemm/" + impl_name + "/" + shape;
+      if (impl == Impl::ours) name += "/threads:" + std::to_string(threads) + (pooled ? "/workers" : "");
+      auto* b = benchmark::RegisterBenchmark(name.c_str(), bm_gemm, impl, s.form, s.m, s.k, s.n, threads, ks, pooled);
       b->Unit(benchmark::kMicrosecond)->UseRealTime();
       if (s.big && impl == Impl::loop) b->Iterations(1);
     };
-    add("ours", Impl::ours, 1);
-    if (s.big) add("ours", Impl::ours, 2);
+    const deepsig::KernelSet best = deepsig::active_kernel_set();
+    add("ours", Impl::ours, 1, best, false);
+    add("ours", Impl::ours, 2, best, false);
+    add("ours", Impl::ours, 2, best, true);
+    for (const deepsig::KernelSet ks :
+         {deepsig::KernelSet::baseline, deepsig::KernelSet::avx2, deepsig::KernelSet::avx512}) {
+      if (!deepsig::kernel_set_supported(ks) || ks > best) continue;
+      add(std::string("ours-") + deepsig::kernel_set_name(ks), Impl::ours, 1, ks, false);
+    }
 #if defined(DEEPSIG_HAVE_EIGEN)
-    add("eigen", Impl::eigen, 1);
+    add("eigen", Impl::eigen, 1, best, false);
 #endif
-    add("loop", Impl::loop, 1);
+    add("loop", Impl::loop, 1, best, false);
   }
   return 0;
 }
@@ -121,12 +141,19 @@ const int kRegistered = register_all();
 }  // namespace
 
 #if defined(__GNUC__)
-// The machine's multiply-add peak for the vector width the flags allow, as the yardstick for
+// The machine's multiply-add peak for the vector width the compile flags allow (not the
+// dispatched kernels: build with -march=native to see the AVX-512 peak), as the yardstick for
 // the products above: 12 independent accumulator chains (more than FMA latency x pipes on
 // current x86 cores), no loads. GFLOPS counts a multiply-add as 2. Contracted to FMA where
 // the ISA has it (GCC and Clang contract by default in GNU mode, which CMake uses).
 void BM_MultiplyAddPeak(benchmark::State& state) {
-  constexpr std::size_t kBytes = deepsig::detail::gemm::kVectorBytes;
+#if defined(__AVX512F__)
+  constexpr std::size_t kBytes = 64;
+#elif defined(__AVX__)
+  constexpr std::size_t kBytes = 32;
+#else
+  constexpr std::size_t kBytes = 16;
+#endif
   typedef float V __attribute__((vector_size(kBytes)));  // NOLINT(modernize-use-using)
   constexpr int kChains = 12;
   constexpr std::int64_t kSteps = 1 << 16;

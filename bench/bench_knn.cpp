@@ -17,11 +17,14 @@
 
 #include <benchmark/benchmark.h>
 
+#include "bench_kernel_set.hpp"
+
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -138,19 +141,31 @@ std::vector<deepsig::Neighbor> plain_knn(const std::vector<Sig>& sigs, const Sig
   return out;
 }
 
+// "deepsig" runs with the kernel set chosen at run time; "deepsig-baseline", "deepsig-avx2"
+// and "deepsig-avx512" cap it (the database scan is compiled per kernel set; the AVX-512 copy
+// uses VPOPCNTDQ where the CPU has it), so one default-flags binary compares them.
+bool is_deepsig(const std::string& method) { return method.rfind("deepsig", 0) == 0; }
+std::optional<std::int64_t> method_set(const std::string& method) {
+  for (std::int64_t s = 0; s < 3; ++s)
+    if (method == std::string("deepsig-") + deepsig::kernel_set_name(static_cast<deepsig::KernelSet>(s))) return s;
+  return std::nullopt;
+}
+
 void check(bool ok, const char* what, benchmark::State& state) {
   if (!ok) state.SkipWithError(what);
 }
 
 void run_single(benchmark::State& state, const std::string& method, const std::string& kind, std::size_t n,
                 std::size_t k) {
+  std::optional<BenchKernelSet> cap;
+  if (const auto s = method_set(method)) cap.emplace(state, *s);
   DataSet& d = data(kind, n);
   std::vector<std::pair<std::uint32_t, std::uint32_t>> scratch;
   const auto query = [&](std::size_t i) { return std::span<const std::uint32_t>(d.queries).subspan(i * kWords, kWords); };
   // Correctness first: every method must return the baseline's distances.
   for (std::size_t i = 0; i < 3; ++i) {
     const auto ref = plain_knn(d.plain, to_sig(query(i).data()), k, scratch);
-    if (method == "deepsig") {
+    if (is_deepsig(method)) {
       check(d.db->knn(query(i), k) == ref, "deepsig differs from the baseline", state);
     }
 #if defined(DEEPSIG_HAVE_FAISS)
@@ -170,7 +185,7 @@ void run_single(benchmark::State& state, const std::string& method, const std::s
 #endif
   for (auto _ : state) {
     const auto q = query(i++ % kQueries);
-    if (method == "deepsig") {
+    if (is_deepsig(method)) {
       benchmark::DoNotOptimize(d.db->knn(q, k));
     } else if (method == "plain") {
       benchmark::DoNotOptimize(plain_knn(d.plain, to_sig(q.data()), k, scratch));
@@ -187,6 +202,8 @@ void run_single(benchmark::State& state, const std::string& method, const std::s
 
 void run_batch(benchmark::State& state, const std::string& method, const std::string& kind, std::size_t n,
                std::size_t k) {
+  std::optional<BenchKernelSet> cap;
+  if (const auto s = method_set(method)) cap.emplace(state, *s);
   constexpr std::size_t kBatch = 100;
   DataSet& d = data(kind, n);
   const std::span<const std::uint32_t> batch = std::span<const std::uint32_t>(d.queries).first(kBatch * kWords);
@@ -202,7 +219,7 @@ void run_batch(benchmark::State& state, const std::string& method, const std::st
   std::vector<FaissIdx> fi(kBatch * k);
 #endif
   for (auto _ : state) {
-    if (method == "deepsig") {
+    if (is_deepsig(method)) {
       benchmark::DoNotOptimize(d.db->knn_batch(batch, k, {}, 1));
     } else if (method == "plain") {
       for (std::size_t i = 0; i < kBatch; ++i) {
@@ -216,13 +233,15 @@ void run_batch(benchmark::State& state, const std::string& method, const std::st
 #endif
     }
   }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * kBatch));
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kBatch));
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   std::vector<std::string> methods{"deepsig", "plain"};
+  for (const deepsig::KernelSet s : {deepsig::KernelSet::baseline, deepsig::KernelSet::avx2, deepsig::KernelSet::avx512})
+    if (deepsig::kernel_set_supported(s)) methods.push_back(std::string("deepsig-") + deepsig::kernel_set_name(s));
 #if defined(DEEPSIG_HAVE_FAISS)
   methods.push_back("faiss");
 #else

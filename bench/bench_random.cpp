@@ -7,6 +7,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "bench_kernel_set.hpp"
+
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -40,6 +42,20 @@ void BM_Uniforms_LaneRng(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kValues));
 }
 BENCHMARK(BM_Uniforms_LaneRng);
+
+// Normal draws (Rng::normal, compiled per kernel set); Arg isa = 0 baseline, 1 avx2, 2 avx512.
+void BM_Normals_Rng(benchmark::State& state) {
+  const BenchKernelSet isa(state, state.range(0));
+  deepsig::Rng rng(1);
+  std::vector<float> u(kValues);
+  for (auto _ : state) {
+    for (float& x : u) x = static_cast<float>(rng.normal());
+    benchmark::DoNotOptimize(u.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kValues));
+}
+BENCHMARK(BM_Normals_Rng)->DenseRange(0, 2)->ArgName("isa");
 
 }  // namespace
 

@@ -11,6 +11,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "bench_kernel_set.hpp"
+
 #include <cmath>
 #include <cstddef>
 #include <numeric>
@@ -50,7 +52,9 @@ struct EpochSetup {
   }
 };
 
+// Arguments: threads, isa (kernel set: 0 baseline, 1 avx2, 2 avx512; see bench_kernel_set.hpp).
 void BM_CdEpoch_deepsig(benchmark::State& state) {
+  const BenchKernelSet isa(state, state.range(1));
   const auto& d = data();
   EpochSetup s(state, 1);
   auto& [rng, rbm, opt] = s;
@@ -61,7 +65,11 @@ void BM_CdEpoch_deepsig(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kRows));
   state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(kRows * kVisible * sizeof(float)));
 }
-BENCHMARK(BM_CdEpoch_deepsig)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_CdEpoch_deepsig)
+    ->ArgsProduct({{1, 2}, {0, 1, 2}})
+    ->ArgNames({"threads", "isa"})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
 
 // The same epoch inside a longer training run (one train() call of 5 epochs per iteration):
 // what a 50-epoch training pays per epoch. BM_CdEpoch_deepsig above also pays train()'s
@@ -70,6 +78,7 @@ BENCHMARK(BM_CdEpoch_deepsig)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmar
 // Counter epoch_s = mean seconds per epoch as train() measures it (EpochStats::seconds),
 // over epochs 2-5 of each call; Time is per call (5 epochs plus setup).
 void BM_CdEpochInTraining_deepsig(benchmark::State& state) {
+  const BenchKernelSet isa(state, state.range(1));
   const auto& d = data();
   EpochSetup s(state, 5);
   auto& [rng, rbm, opt] = s;
@@ -86,7 +95,11 @@ void BM_CdEpochInTraining_deepsig(benchmark::State& state) {
   state.SetBytesProcessed(state.iterations() *
                           static_cast<std::int64_t>(kRows * kVisible * sizeof(float) * opt.epochs));
 }
-BENCHMARK(BM_CdEpochInTraining_deepsig)->Arg(1)->ArgName("threads")->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_CdEpochInTraining_deepsig)
+    ->ArgsProduct({{1, 2}, {0, 1, 2}})
+    ->ArgNames({"threads", "isa"})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
 
 #if defined(DEEPSIG_HAVE_EIGEN)
 using RowMat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;

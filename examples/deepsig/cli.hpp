@@ -47,7 +47,20 @@ struct Args {
 Args parse_args(int argc, char** argv, int first, const std::vector<std::string>& with_value,
                 const std::vector<std::string>& flags);
 
+/// `s` as a JSON string literal. Valid UTF-8 (RFC 3629: no overlong forms, surrogates or code
+/// points above U+10FFFF) is copied as is, so `café.bvh` comes out as "café.bvh"; `"` and `\`
+/// are escaped, control characters and DEL become \n, \t, \r or \u00XX, and every byte that
+/// is not part of a valid UTF-8 sequence (a Latin-1 file name, say) becomes \ufffd. U+FFFD and
+/// not \u00XX: \u00e9 would turn the byte E9 into the character é, a name the file does not
+/// have, while U+FFFD is what UTF-8 decoders put where bytes cannot be decoded; either way the
+/// output is valid Unicode, which strict JSON readers (RFC 8259, I-JSON) require.
 std::string json_string(std::string_view s);
+/// Length of the valid UTF-8 sequence starting at s[i] (1 for ASCII), or 0 when s[i] does not
+/// start one.
+std::size_t utf8_sequence_length(std::string_view s, std::size_t i);
+/// `v` for JSON: printf's %.*g with `precision` digits, or `null` when v is NaN or infinite
+/// (JSON has no such numbers; printf would print `inf`).
+std::string json_number(double v, int precision = 6);
 std::string lower_extension(const fs::path& p);
 
 struct Loaded {

@@ -43,8 +43,10 @@ double Args::number(const std::string& name, double fallback, double lo, double 
   char* end = nullptr;
   errno = 0;
   const double x = std::strtod(v->c_str(), &end);
-  if (end == v->c_str() || *end != '\0' || errno != 0 || !(x >= lo && x <= hi)) {
-    throw usage_error("--" + name + " needs a number from " + std::to_string(lo) + " to " + std::to_string(hi) +
+  // errno is ERANGE for an overflow and for a result too small to be a normal double
+  // (4e-320): both are refused, whatever the bounds, as are inf and nan (not within them).
+  if (end == v->c_str() || *end != '\0' || errno != 0 || !std::isfinite(x) || !(x >= lo && x <= hi)) {
+    throw usage_error("--" + name + " needs a number from " + json_number(lo) + " to " + json_number(hi) +
                       ", got '" + *v + "'");
   }
   return x;
@@ -68,23 +70,39 @@ Args parse_args(int argc, char** argv, int first, const std::vector<std::string>
   auto has = [](const std::vector<std::string>& v, const std::string& s) {
     return std::find(v.begin(), v.end(), s) != v.end();
   };
+  // The option name of `s` ("--fps=3" -> "fps", "-o" -> "output"), or "" when `s` is not an
+  // option (a positional argument, a lone "-", a negative number such as "-3" is not one of
+  // the options and so is a value).
+  auto option_name = [](const std::string& s, std::optional<std::string>* inline_value) {
+    if (!(s.size() > 1 && s[0] == '-')) return std::string();
+    std::string name = s.substr(s[1] == '-' ? 2 : 1);
+    if (name == "o") name = "output";
+    if (const auto eq = name.find('='); eq != std::string::npos) {
+      if (inline_value != nullptr) *inline_value = name.substr(eq + 1);
+      name.resize(eq);
+    }
+    return name;
+  };
   for (int i = first; i < argc; ++i) {
     std::string s = argv[i];
-    if (s.size() > 1 && s[0] == '-' && s != "-") {
-      std::string name = s.substr(s[1] == '-' ? 2 : 1);
-      if (name == "o") name = "output";
+    if (s.size() > 1 && s[0] == '-') {
       std::optional<std::string> inline_value;
-      if (const auto eq = name.find('='); eq != std::string::npos) {
-        inline_value = name.substr(eq + 1);
-        name.resize(eq);
-      }
+      const std::string name = option_name(s, &inline_value);
       if (has(with_value, name)) {
         if (!inline_value) {
           if (i + 1 >= argc) throw usage_error("option '" + s + "' needs a value");
+          // `--asf --json x.amc`: the next argument is another option, so the value is missing
+          // (rather than an ASF called "--json"); `--asf=--json` still passes such a value.
+          const std::string next = argv[i + 1];
+          const std::string next_name = option_name(next, nullptr);
+          if (!next_name.empty() && (has(with_value, next_name) || has(flags, next_name))) {
+            throw usage_error("option '" + s + "' needs a value (found option '" + next + "' instead)");
+          }
           inline_value = argv[++i];
         }
         a.options[name].push_back(*inline_value);
-      } else if (has(flags, name) && !inline_value) {
+      } else if (has(flags, name)) {
+        if (inline_value) throw usage_error("option '--" + name + "' takes no value, got '" + s + "'");
         a.options[name];
       } else {
         throw usage_error("unknown option '" + s + "'");
@@ -96,22 +114,74 @@ Args parse_args(int argc, char** argv, int first, const std::vector<std::string>
   return a;
 }
 
+std::size_t utf8_sequence_length(std::string_view s, std::size_t i) {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(s[k]); };
+  const unsigned char c = byte(i);
+  if (c < 0x80) return 1;
+  // RFC 3629: lead byte, then continuation bytes 80..BF, with the second byte's range
+  // narrowed so that overlong forms, surrogates (U+D800..DFFF) and code points above
+  // U+10FFFF are not valid.
+  std::size_t n = 0;
+  unsigned char lo = 0x80, hi = 0xBF;
+  if (c >= 0xC2 && c <= 0xDF) {
+    n = 2;
+  } else if (c >= 0xE0 && c <= 0xEF) {
+    n = 3;
+    if (c == 0xE0) lo = 0xA0;
+    if (c == 0xED) hi = 0x9F;
+  } else if (c >= 0xF0 && c <= 0xF4) {
+    n = 4;
+    if (c == 0xF0) lo = 0x90;
+    if (c == 0xF4) hi = 0x8F;
+  } else {
+    return 0;  // 80..C1 (continuation or overlong lead), F5..FF
+  }
+  if (s.size() - i < n) return 0;
+  if (byte(i + 1) < lo || byte(i + 1) > hi) return 0;
+  for (std::size_t k = 2; k < n; ++k)
+    if (byte(i + k) < 0x80 || byte(i + k) > 0xBF) return 0;
+  return n;
+}
+
 std::string json_string(std::string_view s) {
   std::string out = "\"";
-  for (const char ch : s) {
-    const auto c = static_cast<unsigned char>(ch);
+  out.reserve(s.size() + 2);
+  for (std::size_t i = 0; i < s.size();) {
+    const auto c = static_cast<unsigned char>(s[i]);
     if (c == '"' || c == '\\') {
       out += '\\';
-      out += ch;
-    } else if (c < 0x20 || c >= 0x7f) {
+      out += static_cast<char>(c);
+      ++i;
+    } else if (c == '\n') {
+      out += "\\n";
+      ++i;
+    } else if (c == '\t') {
+      out += "\\t";
+      ++i;
+    } else if (c == '\r') {
+      out += "\\r";
+      ++i;
+    } else if (c < 0x20 || c == 0x7f) {
       char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
       out += buf;
+      ++i;
+    } else if (const std::size_t n = utf8_sequence_length(s, i); n > 0) {
+      out.append(s.substr(i, n));  // printable ASCII or a whole valid UTF-8 sequence, as is
+      i += n;
     } else {
-      out += ch;
+      out += "\\ufffd";  // a byte that is not part of valid UTF-8
+      ++i;
     }
   }
   return out + "\"";
+}
+
+std::string json_number(double v, int precision) {
+  if (!std::isfinite(v)) return "null";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.*g", precision, v);
+  return buf;
 }
 
 std::string lower_extension(const fs::path& p) {
@@ -131,6 +201,11 @@ const deepsig::Skeleton& cached_asf(const fs::path& path, AsfCache& cache) {
 
 Loaded load_clip(const fs::path& path, const std::optional<fs::path>& asf, double fps, AsfCache& cache) {
   const std::string ext = lower_extension(path);
+  // The callers check --fps (Args::number); this keeps 1 / fps a usable frame time for any
+  // caller: positive and finite, with a finite rate (not 1 / 4e-320).
+  if (!(fps > 0.0) || !std::isfinite(fps) || !std::isfinite(1.0 / fps)) {
+    throw usage_error("--fps must be a positive number with a finite frame time, got " + json_number(fps));
+  }
   Loaded out;
   if (ext == "bvh") {
     out.format = "bvh";

@@ -1,12 +1,16 @@
-// `deepsig eval retrieval` and `deepsig eval correlation`: how good the signatures are, measured
+// `deepsig eval retrieval`, `eval correlation` and `eval match`: how good the signatures are, measured
 // on labelled data against the baselines a reviewer asks for (docs/evaluation.md).
 #include "cli.hpp"
+
+#include <deepsig/index/match.hpp>
+#include <deepsig/viz/svg.hpp>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numeric>
 #include <set>
 #include <thread>
@@ -42,6 +46,7 @@ struct EvalSet {
   deepsig::FeatureSet features;        // the model's features (resampled segments)
   std::vector<std::vector<float>> raw; // per segment: frames x dims, the same features at 30 fps
   std::size_t raw_dims = 0;
+  std::vector<deepsig::FrameRange> ranges;  // per segment, in its clip
   std::vector<int> labels;
   std::vector<int> groups;
   std::vector<std::string> label_names;
@@ -58,6 +63,7 @@ void add_segment(EvalSet& set, deepsig::FeatureExtractor& fx, const deepsig::Lay
                  deepsig::FrameRange r) {
   const std::vector<std::span<float>> row = set.features.add_row();
   fx.extract(m, r, row);
+  set.ranges.push_back(r);
   const double seconds = static_cast<double>(r.last - r.first) / m.fps();
   deepsig::FeatureSpec raw_spec = spec;
   raw_spec.frames = static_cast<std::uint32_t>((std::max)(2.0, std::round(seconds * kDtwFps) + 1.0));
@@ -154,12 +160,9 @@ EvalSet build_eval_set(const fs::path& labels, const deepsig::Model& model, cons
   return set;
 }
 
-// Pairwise distances of the DTW baseline: per-frame Euclidean cost on the standardized raw
-// frames, summed along the best path and divided by the two lengths (so long segments are not
-// penalized for their length). Symmetric; computed once per pair on `threads` threads.
-std::vector<double> dtw_matrix(const EvalSet& set, unsigned threads) {
-  const std::size_t n = set.raw.size(), d = set.raw_dims;
-  // Standardize every dimension over all frames of all segments.
+// The raw frames of every segment, each dimension standardized over all frames of all segments.
+std::vector<std::vector<float>> standardized_raw(const EvalSet& set) {
+  const std::size_t d = set.raw_dims;
   std::vector<double> mean(d, 0.0), var(d, 0.0);
   std::size_t frames = 0;
   for (const auto& s : set.raw) {
@@ -175,6 +178,15 @@ std::vector<double> dtw_matrix(const EvalSet& set, unsigned threads) {
       const double sd = std::sqrt(var[i % d] / static_cast<double>(frames));
       s[i] = static_cast<float>(sd > 0 ? (s[i] - mean[i % d]) / sd : 0.0);
     }
+  return z;
+}
+
+// Pairwise distances of the DTW baseline: per-frame Euclidean cost on the standardized raw
+// frames, summed along the best path and divided by the two lengths (so long segments are not
+// penalized for their length). Symmetric; computed once per pair on `threads` threads.
+std::vector<double> dtw_matrix(const EvalSet& set, unsigned threads) {
+  const std::size_t n = set.raw.size(), d = set.raw_dims;
+  const std::vector<std::vector<float>> z = standardized_raw(set);
   std::vector<double> out(n * n, 0.0);
   std::atomic<std::size_t> next{0};
   auto work = [&] {
@@ -416,6 +428,30 @@ int eval_correlation(const Args& a, const std::vector<std::string>& data) {
   }
   const double p = pearson(ham, dtw);
   const double s = pearson(ranks(ham), ranks(dtw));
+  if (const auto svg = a.value("svg")) {
+    // The first (up to) 200 sampled segments, in corpus order, coloured by clip along the edges:
+    // PATH gets the Hamming matrix, PATH_dtw.svg (same folder) the DTW one (figure 4).
+    const std::size_t shown = (std::min)(n, std::size_t{200});
+    std::vector<double> hm(shown * shown, 0.0), dm(shown * shown, 0.0);
+    for (std::size_t i = 0; i < shown; ++i)
+      for (std::size_t j = i + 1; j < shown; ++j) {
+        const std::size_t q = i * n - i * (i + 1) / 2 + (j - i - 1);
+        hm[i * shown + j] = hm[j * shown + i] = ham[q];
+        dm[i * shown + j] = dm[j * shown + i] = dtw[q];
+      }
+    std::vector<std::size_t> clip_of(total);
+    for (std::size_t c = 0, at = 0; c < corpus.clips.size(); ++c)
+      for (std::size_t k = 0; k < corpus.clips[c].segments.size() && at < total; ++k) clip_of[at++] = c;
+    deepsig::MatrixSvgOptions mo;
+    for (std::size_t i = 0; i < shown; ++i) mo.labels.push_back(static_cast<int>(clip_of[pick[i]]));
+    mo.title = "Hamming distance of the signatures, " + std::to_string(shown) + " segments (dark = near)";
+    const fs::path hp(*svg);
+    deepsig::write_file_atomic(hp, deepsig::distance_matrix_svg(hm, shown, mo));
+    mo.title = "DTW distance of the segments' feature frames, the same " + std::to_string(shown) + " segments";
+    const fs::path dp = hp.parent_path() / (hp.stem().string() + "_dtw" + hp.extension().string());
+    deepsig::write_file_atomic(dp, deepsig::distance_matrix_svg(dm, shown, mo));
+    progress.done("eval correlation: wrote " + hp.string() + " and " + dp.string());
+  }
   progress.done("eval correlation: " + std::to_string(n) + " segments (of " + std::to_string(total) + "), " +
                 std::to_string(pairs) + " pairs, DTW band " + std::to_string(band) + " frames, " +
                 format_seconds(since(t0)));
@@ -429,10 +465,201 @@ int eval_correlation(const Args& a, const std::vector<std::string>& data) {
   return 0;
 }
 
+// `eval match` (paper section 4.2, figure 5, on the CMU exercise trials): every run of at least
+// two consecutive segments with one label in a trial is a query (or, with --query-segments L,
+// every window of L such segments); its best-matching run of
+// segments in the other trials (deepsig::match_clips, subsequence DTW with Hamming cost) is
+// correct when the majority label of the matched segments is the query's. The baseline in the
+// same run is subsequence DTW on the raw frames (the features at 30 fps, standardized) of the
+// query against each other trial; the matched frames' majority label decides. "random" is the
+// exact expectation of picking one segment of the other trials uniformly.
+int eval_match(const Args& a) {
+  const auto model_path = a.value("model");
+  const auto labels = a.value("labels");
+  if (!model_path || !labels) throw usage_error("eval match needs --model MODEL and --labels LABELS.tsv");
+  const double fps = a.number("fps", 120.0, 1e-6, 1e6);
+  const bool json = a.flag("json");
+  // Queries: maximal runs of at least --min-segments (default 2) same-label segments, or with
+  // --query-segments L every window of L consecutive same-label segments (many more queries).
+  const bool windows = a.value("query-segments").has_value();
+  const std::size_t min_run = windows ? a.count("query-segments", 2, 1, 1000) : a.count("min-segments", 2, 1, 1000);
+  const deepsig::Model model = deepsig::read_model(*model_path);
+  if (!model.trained()) throw input_error(*model_path + " is not a trained model");
+  Progress progress;
+  const std::optional<fs::path> asf = a.value("asf") ? std::optional<fs::path>(*a.value("asf")) : std::nullopt;
+  const EvalSet set = build_eval_set(*labels, model, asf, fps, progress);
+  if (set.protocol.rfind("automatic", 0) != 0)
+    throw input_error(*labels + ": eval match needs a table of labelled frame ranges (start_frame, end_frame)");
+  const std::size_t n = set.features.rows();
+
+  // The database: every segment's signature, one clip per trial (segments in frame order).
+  const std::size_t words = model.words_per_signature();
+  std::vector<std::uint32_t> sigs(n * words);
+  const auto views = set.features.views();
+  auto t0 = std::chrono::steady_clock::now();
+  model.encode(views, sigs);
+  const double encode_seconds = since(t0);
+  std::vector<std::string> names;
+  for (const auto& c : model.layout().channels) names.push_back(c.name);
+  deepsig::MotionDatabase db(model.channels(), model.bits_per_channel(), names);
+  std::vector<std::size_t> clip_first;  // first segment of each clip in the eval set
+  for (std::size_t s = 0; s < n;) {
+    std::size_t e = s;
+    while (e < n && set.groups[e] == set.groups[s]) ++e;
+    clip_first.push_back(s);
+    (void)db.add_clip(deepsig::ClipInfo{"trial" + std::to_string(set.groups[s]), 120.0, set.ranges[e - 1].last + 1},
+                      std::span<const deepsig::FrameRange>(set.ranges.data() + s, e - s),
+                      std::span<const std::uint32_t>(sigs.data() + s * words, (e - s) * words));
+    s = e;
+  }
+  clip_first.push_back(n);
+
+  // Queries: maximal runs of >= min_run consecutive segments of one trial with one label.
+  struct Query {
+    std::size_t first, last;  // eval-set segment indices, inclusive
+    std::uint32_t clip;
+    int label;
+  };
+  std::vector<Query> queries;
+  for (std::size_t c = 0; c + 1 < clip_first.size(); ++c) {
+    for (std::size_t s = clip_first[c]; s < clip_first[c + 1];) {
+      std::size_t e = s;
+      while (e + 1 < clip_first[c + 1] && set.labels[e + 1] == set.labels[s]) ++e;
+      if (set.labels[s] >= 0 && e - s + 1 >= min_run) {
+        if (!windows) {
+          queries.push_back({s, e, static_cast<std::uint32_t>(c), set.labels[s]});
+        } else {
+          for (std::size_t w = s; w + min_run - 1 <= e; ++w)
+            queries.push_back({w, w + min_run - 1, static_cast<std::uint32_t>(c), set.labels[s]});
+        }
+      }
+      s = e + 1;
+    }
+  }
+  // Only queries whose label occurs in another trial can be answered correctly.
+  std::erase_if(queries, [&](const Query& q) {
+    for (std::size_t s = 0; s < n; ++s)
+      if (set.labels[s] == q.label && set.groups[s] != set.groups[q.first]) return false;
+    return true;
+  });
+  if (queries.empty()) throw input_error(*labels + ": no query run of " + std::to_string(min_run) + " segments has a label found in another trial");
+
+  auto majority = [&](const std::vector<std::size_t>& weight_per_label) {
+    return static_cast<int>(std::max_element(weight_per_label.begin(), weight_per_label.end()) - weight_per_label.begin());
+  };
+  const std::size_t classes = set.label_names.size();
+
+  // deep: match_clips over the signatures.
+  std::size_t deep_ok = 0;
+  t0 = std::chrono::steady_clock::now();
+  for (const Query& q : queries) {
+    deepsig::MatchOptions mo;
+    mo.k = 1;
+    mo.exclude_clip = q.clip;
+    const auto hits = deepsig::match_clips(
+        db, std::span<const std::uint32_t>(sigs.data() + q.first * words, (q.last - q.first + 1) * words), mo);
+    std::vector<std::size_t> votes(classes, 0);
+    for (std::uint32_t id = hits.at(0).first_segment; id <= hits[0].last_segment; ++id)
+      if (set.labels[id] >= 0) ++votes[static_cast<std::size_t>(set.labels[id])];
+    if (majority(votes) == q.label) ++deep_ok;
+  }
+  const double deep_seconds = since(t0) + encode_seconds * static_cast<double>(queries.size()) / static_cast<double>(n);
+
+  // dtw: subsequence DTW on the standardized raw frames, the query's segments' frames against
+  // each other trial's frames (segments concatenated in order).
+  const std::vector<std::vector<float>> z = standardized_raw(set);
+  const std::size_t d = set.raw_dims;
+  std::vector<std::vector<float>> trial_frames(clip_first.size() - 1);
+  std::vector<std::vector<int>> trial_frame_labels(clip_first.size() - 1);
+  for (std::size_t c = 0; c + 1 < clip_first.size(); ++c) {
+    for (std::size_t s = clip_first[c]; s < clip_first[c + 1]; ++s) {
+      trial_frames[c].insert(trial_frames[c].end(), z[s].begin(), z[s].end());
+      trial_frame_labels[c].insert(trial_frame_labels[c].end(), z[s].size() / d, set.labels[s]);
+    }
+  }
+  std::size_t dtw_ok = 0;
+  t0 = std::chrono::steady_clock::now();
+  for (std::size_t qi = 0; qi < queries.size(); ++qi) {
+    const Query& q = queries[qi];
+    std::vector<float> qf;
+    for (std::size_t s = q.first; s <= q.last; ++s) qf.insert(qf.end(), z[s].begin(), z[s].end());
+    const std::size_t qn = qf.size() / d;
+    double best = std::numeric_limits<double>::infinity();
+    std::size_t best_clip = 0, best_begin = 0, best_end = 0;
+    for (std::size_t c = 0; c < trial_frames.size(); ++c) {
+      if (c == q.clip) continue;
+      const std::vector<float>& tf = trial_frames[c];
+      const std::size_t tn = tf.size() / d;
+      auto cost = [&](std::size_t i, std::size_t j) {
+        double sum = 0.0;
+        for (std::size_t k = 0; k < d; ++k) {
+          const double x = static_cast<double>(qf[i * d + k]) - tf[j * d + k];
+          sum += x * x;
+        }
+        return std::sqrt(sum);
+      };
+      deepsig::SubsequenceOptions so;
+      so.abandon_above = best;
+      const deepsig::SubsequenceMatch m = deepsig::dtw_subsequence(qn, tn, cost, so);
+      if (m.cost < best) {
+        best = m.cost;
+        best_clip = c;
+        best_begin = m.begin;
+        best_end = m.end;
+      }
+    }
+    std::vector<std::size_t> votes(classes, 0);
+    for (std::size_t f = best_begin; f <= best_end; ++f)
+      if (trial_frame_labels[best_clip][f] >= 0) ++votes[static_cast<std::size_t>(trial_frame_labels[best_clip][f])];
+    if (majority(votes) == q.label) ++dtw_ok;
+    progress.update("eval: dtw " + std::to_string(qi + 1) + "/" + std::to_string(queries.size()), false);
+  }
+  const double dtw_seconds = since(t0);
+
+  // random: the chance that one segment drawn uniformly from the other trials has the label.
+  double random = 0.0;
+  for (const Query& q : queries) {
+    std::size_t same = 0, total = 0;
+    for (std::size_t s = 0; s < n; ++s) {
+      if (set.groups[s] == set.groups[q.first]) continue;
+      ++total;
+      if (set.labels[s] == q.label) ++same;
+    }
+    random += static_cast<double>(same) / static_cast<double>(total);
+  }
+  random /= static_cast<double>(queries.size());
+  std::size_t query_segments = 0;
+  for (const Query& q : queries) query_segments += q.last - q.first + 1;
+  progress.done("eval: " + std::to_string(queries.size()) + " queries (" +
+                (windows ? "windows of " + std::to_string(min_run) : "runs of >= " + std::to_string(min_run)) +
+                " segments, " + std::to_string(query_segments) + " segments in all) over " + std::to_string(n) +
+                " segments of " + std::to_string(db.clip_count()) + " trials, " + std::to_string(classes) + " labels");
+  const double nq = static_cast<double>(queries.size());
+  struct Row {
+    const char* name;
+    double accuracy, seconds;
+  };
+  const Row rows[] = {{"deep", static_cast<double>(deep_ok) / nq, deep_seconds},
+                      {"dtw", static_cast<double>(dtw_ok) / nq, dtw_seconds},
+                      {"random", random, 0.0}};
+  if (json) {
+    std::printf("{\"labels\": %s, \"model\": %s, \"queries\": %zu, \"segments\": %zu, \"methods\": [",
+                json_string(*labels).c_str(), json_string(*model_path).c_str(), queries.size(), n);
+    for (std::size_t i = 0; i < 3; ++i)
+      std::printf("%s{\"name\": \"%s\", \"accuracy\": %.6f, \"seconds\": %.3f}", i ? ", " : "", rows[i].name,
+                  rows[i].accuracy, rows[i].seconds);
+    std::printf("]}\n");
+  } else {
+    std::printf("%-8s %9s %8s %9s\n", "method", "accuracy", "queries", "seconds");
+    for (const Row& r : rows) std::printf("%-8s %9.3f %8zu %9.3f\n", r.name, r.accuracy, queries.size(), r.seconds);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int cmd_eval(const Args& a) {
-  if (a.positional.empty()) throw usage_error("eval needs 'retrieval' or 'correlation'");
+  if (a.positional.empty()) throw usage_error("eval needs 'retrieval', 'correlation' or 'match'");
   const std::string what = a.positional[0];
   if (what == "retrieval") {
     if (a.positional.size() != 1) throw usage_error("eval retrieval takes no DATA (use --labels)");
@@ -441,7 +668,11 @@ int cmd_eval(const Args& a) {
   if (what == "correlation") {
     return eval_correlation(a, std::vector<std::string>(a.positional.begin() + 1, a.positional.end()));
   }
-  throw usage_error("eval needs 'retrieval' or 'correlation', got '" + what + "'");
+  if (what == "match") {
+    if (a.positional.size() != 1) throw usage_error("eval match takes no DATA (use --labels)");
+    return eval_match(a);
+  }
+  throw usage_error("eval needs 'retrieval', 'correlation' or 'match', got '" + what + "'");
 }
 
 }  // namespace cli

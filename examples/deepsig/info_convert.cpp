@@ -1,7 +1,10 @@
 // `deepsig info` and `deepsig convert`.
 #include "cli.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
+#include <new>
 
 namespace cli {
 
@@ -14,8 +17,11 @@ std::optional<fs::path> asf_option(const Args& a) {
   return std::nullopt;
 }
 
-// The first 8 bytes of a file (empty if it cannot be read or is shorter).
+// The first 8 bytes of a file (empty if it cannot be read or is shorter). Only regular files
+// are opened: opening a FIFO would wait for a writer (read_file then refuses it with a message).
 std::string magic_of(const fs::path& p) {
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec)) return {};
   std::FILE* f = std::fopen(p.string().c_str(), "rb");
   if (f == nullptr) return {};
   char buf[8];
@@ -100,9 +106,28 @@ int cmd_info(const Args& a) {
   int status = 0;
   bool first = true;
   AsfCache cache;
+  // A given --asf is read once: if it is bad, its error is printed once and each AMC that
+  // needed it is named as skipped (instead of the same error once per AMC).
+  bool asf_failed = false;
+  if (asf && std::any_of(a.positional.begin(), a.positional.end(),
+                         [](const std::string& f) { return lower_extension(f) == "amc"; })) {
+    try {
+      cache.emplace(*asf, deepsig::read_asf(*asf));
+    } catch (const deepsig::error& e) {
+      print_error(e);
+      asf_failed = true;
+      status = 2;
+    }
+  }
   if (json) std::printf("[");
   for (const std::string& file : a.positional) {
     try {
+      if (asf_failed && lower_extension(file) == "amc") {
+        std::fflush(stdout);
+        std::fprintf(stderr, "%s: error: skipped: its skeleton %s could not be read (see above)\n", file.c_str(),
+                     asf->string().c_str());
+        continue;
+      }
       const std::string magic = magic_of(file);
       if (magic == deepsig::kModelMagic) {
         info_model(file, json, first);
@@ -116,10 +141,11 @@ int cmd_info(const Args& a) {
       const auto& m = l.clip.motion;
       const auto& s = l.clip.skeleton;
       if (json) {
-        std::printf("%s\n  {\"file\": %s, \"format\": \"%s\", \"frames\": %zu, \"fps\": %.6g, "
-                    "\"bones\": %zu, \"dofs\": %zu, \"duration\": %.6g",
-                    first ? "" : ",", json_string(file).c_str(), l.format.c_str(), m.frames(), m.fps(),
-                    s.bone_count(), s.dof_count(), m.duration());
+        // json_number: never inf or NaN in the JSON (null instead), whatever the file says.
+        std::printf("%s\n  {\"file\": %s, \"format\": \"%s\", \"frames\": %zu, \"fps\": %s, "
+                    "\"bones\": %zu, \"dofs\": %zu, \"duration\": %s",
+                    first ? "" : ",", json_string(file).c_str(), l.format.c_str(), m.frames(), json_number(m.fps()).c_str(),
+                    s.bone_count(), s.dof_count(), json_number(m.duration()).c_str());
         if (!l.asf.empty()) std::printf(", \"asf\": %s", json_string(l.asf.string()).c_str());
         std::printf("}");
         first = false;
@@ -132,32 +158,185 @@ int cmd_info(const Args& a) {
     } catch (const deepsig::error& e) {
       print_error(e);
       status = 2;
+    } catch (const std::bad_alloc&) {
+      std::fflush(stdout);
+      std::fprintf(stderr, "%s: error: out of memory\n", file.c_str());
+      status = 2;
     }
   }
   if (json) std::printf("%s]\n", first ? "" : "\n");
   return status;
 }
 
+namespace {
+
+// Where a joint's definition, or a part of it, starts in the BVH text: the `skip`-th
+// ROOT / JOINT / End keyword of the HIERARCHY (joint indices follow the file's order), then
+// for Part::offset / Part::channels the OFFSET / CHANNELS keyword of that block. Line and
+// column 1-based; nullopt when not found.
+std::optional<std::pair<std::size_t, std::size_t>> bvh_joint_position(std::string_view text, std::size_t joint,
+                                                                       deepsig::conversion_error::Part part) {
+  using Part = deepsig::conversion_error::Part;
+  auto same = [](std::string_view a, std::string_view b) {
+    if (a.size() != b.size()) return false;
+    for (std::size_t i = 0; i < a.size(); ++i)
+      if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i]))) return false;
+    return true;
+  };
+  std::size_t line = 1, line_start = 0, seen = 0;
+  bool found = false;
+  bool name_next = false;  // the token after ROOT / JOINT is a name, even "End"
+  std::pair<std::size_t, std::size_t> at{0, 0};
+  for (std::size_t i = 0; i < text.size();) {
+    const char c = text[i];
+    if (c == '\n' || c == '\r') {
+      if (c == '\r' && i + 1 < text.size() && text[i + 1] == '\n') ++i;
+      ++i;
+      ++line;
+      line_start = i;
+      continue;
+    }
+    if (c == ' ' || c == '\t' || c == '{' || c == '}') {
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    while (j < text.size() && text[j] != ' ' && text[j] != '\t' && text[j] != '\n' && text[j] != '\r' &&
+           text[j] != '{' && text[j] != '}')
+      ++j;
+    const std::string_view tok = text.substr(i, j - i);
+    const std::pair<std::size_t, std::size_t> here{line, i - line_start + 1};
+    if (name_next) {
+      name_next = false;
+    } else if (same(tok, "MOTION")) {
+      break;
+    } else if (same(tok, "ROOT") || same(tok, "JOINT") || same(tok, "End")) {
+      if (found) break;  // the next joint: the part was not in this block
+      name_next = !same(tok, "End");
+      if (seen++ == joint) {
+        found = true;
+        at = here;
+        if (part == Part::joint) return at;
+      }
+    } else if (found && ((part == Part::offset && same(tok, "OFFSET")) ||
+                         (part == Part::channels && same(tok, "CHANNELS")))) {
+      return here;
+    }
+    i = j;
+  }
+  if (found) return at;
+  return std::nullopt;
+}
+
+// Where bone `name` is named in ASF text (the value of its `name` line).
+std::optional<std::pair<std::size_t, std::size_t>> asf_bone_position(std::string_view text, std::string_view name) {
+  std::size_t line = 1;
+  for (std::size_t i = 0; i <= text.size();) {
+    std::size_t end = text.find_first_of("\r\n", i);
+    if (end == std::string_view::npos) end = text.size();
+    const std::string_view l = text.substr(i, end - i);
+    const std::size_t k = l.find_first_not_of(" \t");
+    if (k != std::string_view::npos && l.size() >= k + 5 && (l.substr(k, 4) == "name" || l.substr(k, 4) == "NAME") &&
+        (l[k + 4] == ' ' || l[k + 4] == '\t')) {
+      const std::size_t v = l.find_first_not_of(" \t", k + 4);
+      if (v != std::string_view::npos) {
+        std::size_t ve = l.find_first_of(" \t", v);
+        if (ve == std::string_view::npos) ve = l.size();
+        if (l.substr(v, ve - v) == name) return std::pair<std::size_t, std::size_t>{line, v + 1};
+      }
+    }
+    if (end >= text.size()) break;
+    i = end + ((text[end] == '\r' && end + 1 < text.size() && text[end + 1] == '\n') ? 2 : 1);
+    ++line;
+  }
+  return std::nullopt;
+}
+
+// A conversion_error as the parsers report errors: `file:line:col: error: ...` at the joint in
+// the file its skeleton came from (`source_file` for Side::source, `target_file` for
+// Side::target), or `file: error: ...` when the position is unknown.
+[[noreturn]] void throw_in_file(const deepsig::conversion_error& e, const fs::path& source_file,
+                                const deepsig::Skeleton& source, const std::optional<fs::path>& target_file,
+                                const deepsig::Skeleton* target) {
+  using Side = deepsig::conversion_error::Side;
+  const bool on_target = e.skeleton() == Side::target && target_file && target != nullptr;
+  const fs::path file = on_target ? *target_file : source_file;
+  std::string message = e.what();
+  if (on_target) message += " (the BVH's joints must carry the names of this ASF's bones)";
+  if (e.joint() != deepsig::conversion_error::kNoJoint) {
+    std::optional<std::pair<std::size_t, std::size_t>> pos;
+    try {
+      const std::string text = deepsig::read_file(file);
+      if (on_target) {
+        if (e.joint() < target->joint_count()) pos = asf_bone_position(text, target->joint(e.joint()).name);
+      } else if (lower_extension(file) == "bvh" && e.joint() < source.joint_count()) {
+        pos = bvh_joint_position(text, e.joint(), e.part());
+      }
+    } catch (const deepsig::error&) {
+      // The file was read a moment ago; if it cannot be read now, report without a position.
+    }
+    if (pos) throw deepsig::parse_error(file.string(), pos->first, pos->second, message);
+  }
+  throw deepsig::error(file.string() + ": error: " + message);
+}
+
+// What a writer (write_asf, write_amc, write_bvh) rejects, reported for the file it was for.
+[[noreturn]] void throw_unwritable(const fs::path& out, const deepsig::error& e) {
+  throw deepsig::error(out.string() + ": error: cannot write it: " + std::string(e.what()));
+}
+
+std::string count_files(const std::vector<std::string>& files) {
+  std::string s = std::to_string(files.size()) + (files.size() == 1 ? " file" : " files");
+  for (std::size_t i = 0; i < files.size(); ++i) s.append(i == 0 ? ": '" : ", '").append(files[i]).append("'");
+  return s;
+}
+
+}  // namespace
+
 int cmd_convert(const Args& a) {
-  if (a.positional.size() != 2) throw usage_error("convert needs IN and OUT");
+  if (a.positional.size() != 2) {
+    throw usage_error("convert needs IN and OUT, got " + count_files(a.positional));
+  }
   const double fps = fps_option(a);
   const std::optional<fs::path> asf = asf_option(a);
+  const bool force = a.flag("force");
   const fs::path in = a.positional[0];
   const fs::path out = a.positional[1];
   AsfCache cache;
   const Loaded l = load_clip(in, asf, fps, cache);
   const std::string to = lower_extension(out);
+  if (to != "bvh" && to != "amc") {
+    std::fprintf(stderr, "%s: error: cannot write '.%s' files (use .bvh or .amc)\n", out.string().c_str(), to.c_str());
+    return 1;
+  }
   if (to == "bvh") {
-    const deepsig::Clip bvh = l.format == "bvh" ? l.clip : deepsig::asf_to_bvh(l.clip.skeleton, l.clip.motion);
-    deepsig::save_bvh(out, bvh.skeleton, bvh.motion);
+    deepsig::Clip bvh;
+    try {
+      bvh = l.format == "bvh" ? l.clip : deepsig::asf_to_bvh(l.clip.skeleton, l.clip.motion);
+    } catch (const deepsig::conversion_error& e) {
+      throw_in_file(e, l.format == "amc" ? l.asf : in, l.clip.skeleton, std::nullopt, nullptr);
+    }
+    std::string bytes;
+    try {
+      bytes = deepsig::write_bvh(bvh.skeleton, bvh.motion);
+    } catch (const deepsig::error& e) {
+      throw_unwritable(out, e);
+    }
+    deepsig::write_file_atomic(out, bytes);
     std::printf("wrote %s (%zu frames, %zu DOFs)\n", out.string().c_str(), bvh.motion.frames(), bvh.motion.dofs());
-  } else if (to == "amc") {
-    deepsig::Clip amc;
+    return 0;
+  }
+
+  // .amc: the motion and, beside it, the ASF it needs (OUT with the extension .asf).
+  deepsig::Clip amc;
+  std::optional<deepsig::Skeleton> given;
+  try {
     if (l.format == "bvh" && asf) {
       // Back onto a given ASF (typically the one the BVH was made from): its own DOFs and
       // axes, so the AMC fits that skeleton.
+      given = deepsig::read_asf(*asf);
       deepsig::TransferReport report;
-      amc = deepsig::bvh_to_asf(l.clip.skeleton, l.clip.motion, deepsig::read_asf(*asf), &report);
+      amc = deepsig::bvh_to_asf(l.clip.skeleton, l.clip.motion, *given, &report);
       if (report.max_residual_degrees > 0.01) {
         std::fprintf(stderr,
                      "deepsig: warning: %s cannot express all of the motion: up to %.3g degrees "
@@ -172,15 +351,60 @@ int cmd_convert(const Args& a) {
     } else {
       amc = l.format == "bvh" ? deepsig::bvh_to_asf(l.clip.skeleton, l.clip.motion) : l.clip;
     }
-    fs::path asf_out = out;
-    asf_out.replace_extension(".asf");
-    deepsig::save_asf(asf_out, amc.skeleton);
-    deepsig::save_amc(out, amc.skeleton, amc.motion);
+  } catch (const deepsig::conversion_error& e) {
+    throw_in_file(e, in, l.clip.skeleton, asf, given ? &*given : nullptr);
+  }
+  // What deepsig writes, deepsig reads: an AMC file needs at least one frame (read_amc rejects
+  // one without), so a clip without frames is refused before anything is written.
+  if (amc.motion.frames() == 0) {
+    throw deepsig::error(in.string() + ": error: " +
+                         (l.format == "asf" ? std::string("an ASF alone has no motion")
+                                            : std::string("the clip has no frames")) +
+                         ", and an AMC file needs at least one frame (nothing was written)");
+  }
+  fs::path asf_out = out;
+  asf_out.replace_extension(".asf");
+  std::string asf_bytes, amc_bytes;
+  try {
+    asf_bytes = deepsig::write_asf(amc.skeleton);
+  } catch (const deepsig::error& e) {
+    throw_unwritable(asf_out, e);
+  }
+  try {
+    amc_bytes = deepsig::write_amc(amc.skeleton, amc.motion);
+  } catch (const deepsig::error& e) {
+    throw_unwritable(out, e);
+  }
+  // An existing OUT.asf may be the skeleton of other AMC files in that folder (dir/02.asf for
+  // every dir/02_*.amc): it is kept when it holds the same skeleton (compared as deepsig reads
+  // it, so a CMU file is not rewritten in deepsig's layout), and replaced only with --force
+  // when it holds another one.
+  bool write_asf = true;
+  std::error_code ec;
+  if (fs::exists(asf_out, ec)) {
+    bool same = false;
+    try {
+      same = deepsig::write_asf(deepsig::read_asf(asf_out)) == asf_bytes;
+    } catch (const deepsig::error&) {
+      same = false;  // unreadable or not writable as ASF: it differs
+    }
+    if (same) {
+      write_asf = false;
+    } else if (!force) {
+      throw deepsig::error(asf_out.string() + ": error: exists and holds another skeleton, which other AMC " +
+                           "files beside it may use; nothing was written (pass --force to replace it)");
+    }
+  }
+  if (write_asf) {
+    // Both files or neither (see write_files_atomic).
+    const std::vector<deepsig::FileWrite> files{{asf_out, asf_bytes}, {out, amc_bytes}};
+    deepsig::write_files_atomic(files);
     std::printf("wrote %s and %s (%zu frames, %zu DOFs)\n", out.string().c_str(), asf_out.string().c_str(),
                 amc.motion.frames(), amc.motion.dofs());
   } else {
-    std::fprintf(stderr, "%s: error: cannot write '.%s' files (use .bvh or .amc)\n", out.string().c_str(), to.c_str());
-    return 1;
+    deepsig::write_file_atomic(out, amc_bytes);
+    std::printf("wrote %s (%zu frames, %zu DOFs) for the skeleton already in %s\n", out.string().c_str(),
+                amc.motion.frames(), amc.motion.dofs(), asf_out.string().c_str());
   }
   return 0;
 }

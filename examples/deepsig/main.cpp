@@ -7,18 +7,27 @@
 //   deepsig index --model MODEL DATA... -o DB [--segments SPEC]
 //   deepsig query --db DB --model MODEL FILE [--frames A:B] [-k 7] [--channels a,b] [--weights w,...]
 //                 [--radius R] [--segments auto|clip] [--json]
+//   deepsig match --db DB --model MODEL FILE [-k 5] [--channels a,b] [--weights w,...] [--whole [--band N]]
+//                 [--exclude-self] [--segments SPEC] [--json]
 //   deepsig eval retrieval --model MODEL --labels LABELS [--json]
 //   deepsig eval correlation --model MODEL DATA... [--count 2000] [--json]
 //   deepsig info [--json] [--asf FILE] [--fps N] FILE...
-//   deepsig convert [--asf FILE] [--fps N] IN OUT
+//   deepsig convert [--asf FILE] [--fps N] [--force] IN OUT
+//
+// convert to .amc writes OUT.amc and its skeleton OUT.asf, both or neither; an existing
+// OUT.asf that holds another skeleton (other AMC files in that folder may use it) is replaced
+// only with --force. A clip without frames cannot become an AMC file (deepsig would not read it).
 //
 // Every command that reads many files reports a file it cannot read on stderr, goes on with
 // the rest, and exits with status 2 at the end. A bad argument or a file that does not fit
 // (a model of another layout than the database, frames out of range) prints one line on stderr
 // and exits with status 2. See README.md and docs/ for what each command computes.
 #include "cli.hpp"
+#include "query_shared.hpp"
 
 #include <cstdio>
+#include <exception>
+#include <new>
 #include <string>
 #include <string_view>
 
@@ -29,11 +38,15 @@ constexpr const char* kUsage =
     "                     [--epochs N] [--finetune N] [--seed S] [--threads N] [--asf FILE] [--fps N]\n"
     "       deepsig index --model MODEL DATA... -o DB [--segments SPEC] [--asf FILE] [--fps N]\n"
     "       deepsig query --db DB --model MODEL FILE [--frames A:B] [-k 7] [--channels NAME,...]\n"
-    "                     [--weights W,...] [--radius R] [--segments auto|clip] [--json]\n"
+    "                     [--weights W,...] [--radius R] [--segments auto|clip] [--json] [--svg PATH]\n"
+    "       deepsig match --db DB --model MODEL FILE [-k 5] [--channels NAME,...] [--weights W,...]\n"
+    "                     [--whole [--band N]] [--exclude-self] [--segments auto|clip|windows:L:H] [--json]\n"
     "       deepsig eval retrieval --model MODEL --labels LABELS.tsv [--fit DATA [--segments SPEC]] [--json]\n"
-    "       deepsig eval correlation --model MODEL DATA... [--count 2000] [--seed S] [--json]\n"
+    "       deepsig eval correlation --model MODEL DATA... [--count 2000] [--seed S] [--json] [--svg PATH]\n"
+    "       deepsig eval match --model MODEL --labels LABELS.tsv [--min-segments 2 | --query-segments L]\n"
+    "                     [--json]\n"
     "       deepsig info [--json] [--asf FILE] [--fps N] FILE...\n"
-    "       deepsig convert [--asf FILE] [--fps N] IN OUT\n"
+    "       deepsig convert [--asf FILE] [--fps N] [--force] IN OUT\n"
     "\n"
     "DATA are .amc/.bvh files or folders (searched recursively); an AMC finds its ASF beside it\n"
     "or in a sibling asf/ folder (--asf overrides); AMC is read at 120 fps unless --fps says\n"
@@ -41,7 +54,9 @@ constexpr const char* kUsage =
     "clip (each file one segment), windows:LEN:HOP (frames), or a .tsv with the columns file,\n"
     "start_frame, end_frame (1-based, inclusive) and optionally label. Frames on the command\n"
     "line and in output are 1-based, as AMC files number them.\n"
-    "info also describes model (.dsm) and database (.dsdb) files.\n";
+    "info also describes model (.dsm) and database (.dsdb) files. convert to .amc also writes\n"
+    "OUT.asf (both files or neither); it replaces an OUT.asf holding another skeleton only with\n"
+    "--force.\n";
 
 }  // namespace
 
@@ -63,7 +78,7 @@ int main(int argc, char** argv) {
       return cli::cmd_info(a);
     }
     if (command == "convert") {
-      a = cli::parse_args(argc, argv, 2, {"asf", "fps"}, {});
+      a = cli::parse_args(argc, argv, 2, {"asf", "fps"}, {"force"});
       return cli::cmd_convert(a);
     }
     if (command == "train") {
@@ -77,12 +92,20 @@ int main(int argc, char** argv) {
     }
     if (command == "query") {
       a = cli::parse_args(argc, argv, 2,
-                          {"db", "model", "frames", "k", "channels", "weights", "radius", "segments", "asf", "fps"},
+                          {"db", "model", "frames", "k", "channels", "weights", "radius", "segments", "asf", "fps", "svg"},
                           {"json"});
       return cli::cmd_query(a);
     }
+    if (command == "match") {
+      a = cli::parse_args(argc, argv, 2, {"db", "model", "k", "channels", "weights", "band", "segments", "asf", "fps"},
+                          {"json", "whole", "exclude-self"});
+      a.command = "match";
+      return cli::cmd_match(a);
+    }
     if (command == "eval") {
-      a = cli::parse_args(argc, argv, 2, {"model", "labels", "fit", "segments", "count", "seed", "threads", "asf", "fps"},
+      a = cli::parse_args(argc, argv, 2,
+                          {"model", "labels", "fit", "segments", "count", "seed", "threads", "asf", "fps", "min-segments", "svg",
+                           "query-segments"},
                           {"json"});
       return cli::cmd_eval(a);
     }
@@ -93,8 +116,19 @@ int main(int argc, char** argv) {
   } catch (const deepsig::error& e) {
     cli::print_error(e);
     return 2;
+  } catch (const std::bad_alloc&) {
+    // Input files are capped (read_file's limit), but a huge valid input can still exhaust
+    // memory: one line, not an abort.
+    std::fflush(stdout);
+    std::fputs("deepsig: error: out of memory\n", stderr);
+    return 2;
   } catch (const std::exception& e) {
+    std::fflush(stdout);
     std::fprintf(stderr, "deepsig: error: %s\n", e.what());
+    return 2;
+  } catch (...) {
+    std::fflush(stdout);
+    std::fputs("deepsig: error: unexpected failure\n", stderr);
     return 2;
   }
   std::fprintf(stderr, "deepsig: error: unknown command '%s'\n%s", argv[1], kUsage);

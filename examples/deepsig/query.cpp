@@ -1,5 +1,5 @@
 // `deepsig query`: the segments of a database most like the segments of a file (paper 4.2).
-#include "cli.hpp"
+#include "query_shared.hpp"
 
 #include <charconv>
 #include <cstdio>
@@ -18,12 +18,6 @@ std::vector<std::string> split(const std::string& s, char sep) {
     start = at + 1;
   }
   return out;
-}
-
-std::string hex32(std::uint32_t v) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "%08x", static_cast<unsigned>(v));
-  return buf;
 }
 
 // "A:B" (1-based, inclusive) as a 0-based range.
@@ -45,28 +39,26 @@ deepsig::FrameRange parse_frames(const std::string& s, std::size_t frames, const
 
 }  // namespace
 
-int cmd_query(const Args& a) {
-  const auto db_path = a.value("db");
-  const auto model_path = a.value("model");
-  if (!db_path || !model_path) throw usage_error("query needs --db DB and --model MODEL");
-  if (a.positional.size() != 1) throw usage_error("query needs exactly one FILE");
-  const std::string file = a.positional[0];
-  const bool json = a.flag("json");
-  const std::size_t k = a.count("k", 7, 1, 1000000);
-  const double fps = a.number("fps", 120.0, 1e-6, 1e6);
+std::string hex32(std::uint32_t v) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%08x", static_cast<unsigned>(v));
+  return buf;
+}
 
-  const deepsig::Model model = deepsig::read_model(*model_path);
-  const deepsig::MotionDatabase db = deepsig::load_database(*db_path);
+void check_database_model(const deepsig::MotionDatabase& db, const deepsig::Model& model, const std::string& db_path,
+                          const std::string& model_path) {
   const std::uint32_t fp = deepsig::model_fingerprint(model);
   const auto& mi = db.model_info();
   if (mi.model_checksum != fp || mi.layout != model.layout().name ||
       db.channels() != model.channels() || db.bits_per_channel() != model.bits_per_channel()) {
-    throw input_error(*db_path + " was indexed with another model (layout " + mi.layout + ", " + mi.features +
-                      " features, fingerprint " + hex32(mi.model_checksum) + "); " + *model_path + " is layout " +
+    throw input_error(db_path + " was indexed with another model (layout " + mi.layout + ", " + mi.features +
+                      " features, fingerprint " + hex32(mi.model_checksum) + "); " + model_path + " is layout " +
                       model.layout().name + ", " + std::string(deepsig::feature_kind_name(model.features().kind)) +
                       " features, fingerprint " + hex32(fp));
   }
+}
 
+deepsig::QueryOptions parse_distance_options(const Args& a, const deepsig::Model& model) {
   deepsig::QueryOptions q;
   if (const auto ch = a.value("channels")) {
     q.channel_mask = 0;
@@ -98,29 +90,54 @@ int cmd_query(const Args& a) {
                         std::to_string(q.weights.size()));
     }
   }
+  return q;
+}
+
+EncodedFile encode_file(const Args& a, const std::string& file, const deepsig::Model& model, bool allow_frames) {
+  const double fps = a.number("fps", 120.0, 1e-6, 1e6);
+  AsfCache cache;
+  const std::optional<fs::path> asf = a.value("asf") ? std::optional<fs::path>(*a.value("asf")) : std::nullopt;
+  EncodedFile out;
+  out.loaded = load_clip(file, asf, fps, cache);
+  const deepsig::Clip& clip = out.loaded.clip;
+  deepsig::FeatureExtractor fx(model.layout(), model.features(), clip.skeleton);
+  if (const auto fr = a.value("frames"); fr && allow_frames) {
+    out.ranges.push_back(parse_frames(*fr, clip.motion.frames(), file));
+  } else {
+    const SegmentSpec spec = parse_segment_spec(a.value_or("segments", "auto"));
+    if (spec.kind == SegmentSpec::Kind::table) throw usage_error(a.command + " --segments must be auto, clip or windows");
+    out.ranges = cut(clip.motion, fx.bound(), spec);
+    if (out.ranges.empty()) out.ranges = deepsig::whole_clip(clip.motion.frames());
+  }
+  if (out.ranges.empty()) throw input_error(file + " has no frames");
+  deepsig::FeatureSet set(fx.input_sizes());
+  fx.extract_all(clip.motion, out.ranges, set);
+  out.signatures.resize(out.ranges.size() * model.words_per_signature());
+  const auto views = set.views();
+  model.encode(views, out.signatures);
+  return out;
+}
+
+int cmd_query(const Args& a) {
+  const auto db_path = a.value("db");
+  const auto model_path = a.value("model");
+  if (!db_path || !model_path) throw usage_error("query needs --db DB and --model MODEL");
+  if (a.positional.size() != 1) throw usage_error("query needs exactly one FILE");
+  const std::string file = a.positional[0];
+  const bool json = a.flag("json");
+  const std::size_t k = a.count("k", 7, 1, 1000000);
+
+  const deepsig::Model model = deepsig::read_model(*model_path);
+  const deepsig::MotionDatabase db = deepsig::load_database(*db_path);
+  check_database_model(db, model, *db_path, *model_path);
+  const deepsig::QueryOptions q = parse_distance_options(a, model);
   const bool use_radius = a.value("radius").has_value();
   const double radius = a.number("radius", 0.0, 0.0, 1e12);
 
-  AsfCache cache;
-  const std::optional<fs::path> asf = a.value("asf") ? std::optional<fs::path>(*a.value("asf")) : std::nullopt;
-  const Loaded l = load_clip(file, asf, fps, cache);
-  deepsig::FeatureExtractor fx(model.layout(), model.features(), l.clip.skeleton);
-  std::vector<deepsig::FrameRange> ranges;
-  if (const auto fr = a.value("frames")) {
-    ranges.push_back(parse_frames(*fr, l.clip.motion.frames(), file));
-  } else {
-    const SegmentSpec spec = parse_segment_spec(a.value_or("segments", "auto"));
-    if (spec.kind == SegmentSpec::Kind::table) throw usage_error("query --segments must be auto, clip or windows");
-    ranges = cut(l.clip.motion, fx.bound(), spec);
-    if (ranges.empty()) ranges = deepsig::whole_clip(l.clip.motion.frames());
-  }
-  if (ranges.empty()) throw input_error(file + " has no frames");
-  deepsig::FeatureSet set(fx.input_sizes());
-  fx.extract_all(l.clip.motion, ranges, set);
+  const EncodedFile enc = encode_file(a, file, model, true);
+  const std::vector<deepsig::FrameRange>& ranges = enc.ranges;
+  const std::vector<std::uint32_t>& sigs = enc.signatures;
   const std::size_t words = model.words_per_signature();
-  std::vector<std::uint32_t> sigs(ranges.size() * words);
-  const auto views = set.views();
-  model.encode(views, sigs);
 
   std::string out_json = "{\"file\": " + json_string(file) + ", \"queries\": [";
   std::string all_results;
@@ -173,6 +190,34 @@ int cmd_query(const Args& a) {
     if (json) out_json += "]}";
   }
   if (json) std::printf("%s], \"results\": [%s]}\n", out_json.c_str(), all_results.c_str());
+  if (const auto svg = a.value("svg")) {
+    // Each query segment's signature above those of its (up to 7) best results (figures 1, 7).
+    std::vector<std::vector<std::uint32_t>> keep;
+    std::vector<std::string> captions;
+    for (std::size_t s = 0; s < ranges.size(); ++s) {
+      const std::span<const std::uint32_t> query(sigs.data() + s * words, words);
+      keep.emplace_back(query.begin(), query.end());
+      captions.push_back("query " + fs::path(file).filename().string() + " frames " + std::to_string(ranges[s].first + 1) +
+                         "-" + std::to_string(ranges[s].last + 1));
+      const std::vector<deepsig::Neighbor> hits = use_radius ? db.radius(query, radius, q) : db.knn(query, k, q);
+      for (std::size_t r = 0; r < (std::min)(hits.size(), std::size_t{7}); ++r) {
+        const deepsig::SegmentInfo seg = db.segment(hits[r].id);
+        keep.push_back(db.signature_words(hits[r].id));
+        char dist[32];
+        std::snprintf(dist, sizeof dist, "%g", hits[r].distance);
+        captions.push_back("  rank " + std::to_string(r + 1) + ", distance " + dist + ": " +
+                           fs::path(db.clip(seg.clip).path).filename().string() + " frames " +
+                           std::to_string(seg.first + 1) + "-" + std::to_string(seg.last + 1));
+      }
+    }
+    std::vector<deepsig::SignatureImage> images;
+    for (std::size_t i = 0; i < keep.size(); ++i) images.push_back({keep[i], captions[i]});
+    deepsig::SignatureSvgOptions so;
+    for (const auto& ch : model.layout().channels) so.channel_names.push_back(ch.name);
+    so.title = "deepsig query: " + fs::path(file).filename().string();
+    deepsig::write_file_atomic(*svg, deepsig::signature_svg(images, model.channels(), model.bits_per_channel(), so));
+    std::fprintf(stderr, "query: wrote %s (%zu signatures)\n", svg->c_str(), images.size());
+  }
   return 0;
 }
 

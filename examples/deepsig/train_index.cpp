@@ -99,7 +99,12 @@ int cmd_train(const Args& a_in) {
     progress.update(buf, s.epoch == s.epochs);
     return true;
   });
-  (void)report;
+  // Model::train is transactional: a training_error propagates before anything is written, and
+  // a stopped run leaves the model untrained. This callback never stops, but never write a
+  // model that did not finish.
+  if (report.stopped || !model.trained()) {
+    throw deepsig::training_error("training did not finish; " + output.string() + " was not written");
+  }
   deepsig::save_model(model, output);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   char buf[512];

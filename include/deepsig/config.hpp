@@ -4,6 +4,12 @@
 // whose name carries the library version. Two translation units that include different
 // versions of deepsig therefore produce different mangled names and fail to link instead
 // of silently mixing layouts (the same idea as nlohmann/json's ABI macros and fmt's `v11`).
+//
+// Translation units of one program built with different instruction-set flags (-mavx2,
+// -march=...) are fine: the SIMD kernels are compiled once per kernel set in namespaces named
+// after the set and chosen at run time (math/cpu.hpp), so their layouts never depend on the
+// flags of the file that includes them. DEEPSIG_NO_DISPATCH must be the same in every
+// translation unit.
 #pragma once
 
 #include <cstdio>

@@ -5,6 +5,7 @@
 #include "deepsig/error.hpp"
 
 // math
+#include "deepsig/math/cpu.hpp"
 #include "deepsig/math/eigen.hpp"
 #include "deepsig/math/gemm.hpp"
 #include "deepsig/math/matrix.hpp"
@@ -47,11 +48,16 @@
 // index
 #include "deepsig/index/database.hpp"
 #include "deepsig/index/knn.hpp"
+#include "deepsig/index/match.hpp"
 #include "deepsig/index/signature.hpp"
 
 // align
 #include "deepsig/align/dtw.hpp"
+#include "deepsig/align/dtw_bounds.hpp"
 
 // eval
 #include "deepsig/eval/baselines.hpp"
 #include "deepsig/eval/metrics.hpp"
+
+// viz
+#include "deepsig/viz/svg.hpp"

@@ -8,7 +8,10 @@
 //                    checksum, truncation; `what()` is `file: error: message`;
 //   - skeleton_error a skeleton that cannot be used (missing bone for a layout, invalid
 //                    hierarchy, DOF mismatch);
-//   - training_error learning that diverged (NaN or exploding weights) or was misconfigured.
+//   - training_error learning that diverged (NaN or exploding weights) or was misconfigured;
+//   - shape_error    data of the wrong shape handed to a public function (a view with the wrong
+//                    number of rows or columns, a span of the wrong length, a channel index
+//                    out of range).
 #pragma once
 
 #include <cstddef>
@@ -73,6 +76,17 @@ class skeleton_error : public error {
 
 /// Training that diverged or was asked for something impossible.
 class training_error : public error {
+ public:
+  using error::error;
+};
+
+/// Data of the wrong shape handed to a public function of learn/, features/ or index/: a view
+/// with the wrong rows or columns for the model, a span of the wrong length, a channel index out
+/// of range. Checked and thrown in every build, with or without DEEPSIG_ASSERT (which guards
+/// only internal invariants), before anything is read or written; the message names the
+/// function, what it expected and what it got. (Training data of the wrong shape is reported as
+/// training_error, which train() documents.)
+class shape_error : public error {
  public:
   using error::error;
 };

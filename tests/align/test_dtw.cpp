@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -264,6 +265,34 @@ TEST(Dtw, AbandoningNeverChangesAResultBelowTheBound) {
   }
 }
 
+TEST(Dtw, RemainingRowBoundsAbandonEarlierAndNeverChangeAnExactResult) {
+  std::mt19937 rng(6);
+  const auto c = random_costs(30, 30, rng);
+  const double exact = run(c, {}).cost;
+  // A valid bound: every later row adds at least its cheapest cell.
+  std::vector<double> remaining(30, 0.0);
+  for (std::size_t i = 29; i-- > 0;) remaining[i] = remaining[i + 1] + *std::min_element(c[i + 1].begin(), c[i + 1].end());
+  DtwOptions o;
+  o.remaining_rows = remaining;
+  o.abandon_above = exact;
+  EXPECT_EQ(run(c, o).cost, exact);
+  std::size_t calls_plain = 0, calls_bounded = 0;
+  auto counting = [&](std::size_t& calls) {
+    return [&c, &calls](std::size_t i, std::size_t j) {
+      ++calls;
+      return c[i][j];
+    };
+  };
+  DtwOptions plain;
+  plain.abandon_above = 0.5 * exact;
+  EXPECT_EQ(dtw(30, 30, counting(calls_plain), plain).cost, kInf);
+  o.abandon_above = 0.5 * exact;
+  EXPECT_EQ(dtw(30, 30, counting(calls_bounded), o).cost, kInf);
+  EXPECT_LT(calls_bounded, calls_plain);
+  o.remaining_rows = std::span<const double>(remaining.data(), 29);
+  EXPECT_THROW((void)run(c, o), std::invalid_argument);
+}
+
 TEST(Dtw, AbandoningStopsEarly) {
   // Costs of 1 everywhere: after row 2 every cell is >= 3 > 2.5, so rows 3.. are never
   // evaluated.
@@ -327,6 +356,118 @@ TEST(DtwFrames, IdenticalSequencesCostZeroAndAShiftIsAbsorbed) {
   b.insert(b.end(), a.begin(), a.end());
   EXPECT_EQ(dtw_frames(a.data(), 30, b.data(), 31, 4).cost, 0.0);
   EXPECT_EQ(dtw_frames(a.data(), 0, b.data(), 31, 4).cost, kInf);
+}
+
+TEST(Dtw, SequenceFormCallsTheCostOnElements) {
+  // Signatures as plain integers: Hamming cost through the element form equals the index form.
+  std::mt19937 rng(12);
+  std::vector<std::uint32_t> a(17), b(23);
+  for (auto& x : a) x = static_cast<std::uint32_t>(rng());
+  for (auto& x : b) x = static_cast<std::uint32_t>(rng());
+  auto hamming = [](std::uint32_t x, std::uint32_t y) { return static_cast<double>(std::popcount(x ^ y)); };
+  DtwOptions o;
+  o.want_path = true;
+  o.band = 4;
+  const DtwResult by_element = dtw(a, b, hamming, o);
+  const DtwResult by_index = dtw(a.size(), b.size(), [&](std::size_t i, std::size_t j) { return hamming(a[i], b[j]); }, o);
+  EXPECT_EQ(by_element.cost, by_index.cost);
+  EXPECT_EQ(by_element.path, by_index.path);
+  std::vector<std::vector<double>> c(a.size(), std::vector<double>(b.size()));
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (std::size_t j = 0; j < b.size(); ++j) c[i][j] = hamming(a[i], b[j]);
+  EXPECT_EQ(by_element.cost, reference(c, 4).first);
+}
+
+/// Brute force of subsequence DTW: the full DTW of the query against every column range.
+struct BruteSubsequence {
+  double cost = kInf;
+  std::size_t end = 0;
+};
+BruteSubsequence brute_subsequence(const std::vector<std::vector<double>>& c) {
+  const std::size_t n = c.size();
+  const std::size_t m = c[0].size();
+  BruteSubsequence best;
+  for (std::size_t e = 0; e < m; ++e) {
+    for (std::size_t b = 0; b <= e; ++b) {
+      std::vector<std::vector<double>> sub(n);
+      for (std::size_t i = 0; i < n; ++i) sub[i].assign(c[i].begin() + static_cast<std::ptrdiff_t>(b), c[i].begin() + static_cast<std::ptrdiff_t>(e + 1));
+      const double v = reference(sub, std::nullopt).first;
+      if (v < best.cost - 1e-12) best = {v, e};
+    }
+  }
+  return best;
+}
+
+TEST(DtwSubsequence, MatchesTheBruteForceOverEveryRange) {
+  std::mt19937 rng(21);
+  const std::vector<std::pair<std::size_t, std::size_t>> shapes{{1, 1}, {1, 9}, {3, 3}, {4, 12}, {6, 25}, {10, 10}, {12, 5}};
+  for (const auto& [n, m] : shapes) {
+    for (int trial = 0; trial < 3; ++trial) {
+      const auto c = random_costs(n, m, rng);
+      auto cost = [&](std::size_t i, std::size_t j) { return c[i][j]; };
+      const BruteSubsequence ref = brute_subsequence(c);
+      const SubsequenceMatch fast = dtw_subsequence(n, m, cost);
+      SubsequenceOptions po;
+      po.want_path = true;
+      const SubsequenceMatch with_path = dtw_subsequence(n, m, cost, po);
+      EXPECT_NEAR(fast.cost, ref.cost, 1e-12) << n << "x" << m;
+      EXPECT_EQ(fast.end, ref.end) << n << "x" << m;
+      // The path and the carried start column agree, and the path's cells sum to the cost.
+      EXPECT_EQ(with_path.cost, fast.cost);
+      EXPECT_EQ(with_path.begin, fast.begin);
+      EXPECT_EQ(with_path.end, fast.end);
+      ASSERT_FALSE(with_path.path.empty());
+      EXPECT_EQ(with_path.path.front(), (std::pair<std::uint32_t, std::uint32_t>(0, static_cast<std::uint32_t>(fast.begin))));
+      EXPECT_EQ(with_path.path.back(), (std::pair<std::uint32_t, std::uint32_t>(static_cast<std::uint32_t>(n - 1),
+                                                                               static_cast<std::uint32_t>(fast.end))));
+      double sum = 0.0;
+      for (std::size_t k = 0; k < with_path.path.size(); ++k) {
+        sum += c[with_path.path[k].first][with_path.path[k].second];
+        if (k == 0) continue;
+        const std::uint32_t di = with_path.path[k].first - with_path.path[k - 1].first;
+        const std::uint32_t dj = with_path.path[k].second - with_path.path[k - 1].second;
+        EXPECT_TRUE((di == 1 && dj == 0) || (di == 0 && dj == 1) || (di == 1 && dj == 1));
+      }
+      EXPECT_NEAR(sum, fast.cost, 1e-12);
+      // And the range found really costs that much as a whole-sequence DTW.
+      std::vector<std::vector<double>> sub(n);
+      for (std::size_t i = 0; i < n; ++i)
+        sub[i].assign(c[i].begin() + static_cast<std::ptrdiff_t>(fast.begin), c[i].begin() + static_cast<std::ptrdiff_t>(fast.end + 1));
+      EXPECT_NEAR(reference(sub, std::nullopt).first, fast.cost, 1e-12);
+    }
+  }
+}
+
+TEST(DtwSubsequence, FindsAPlantedQueryAndHonoursAbandoning) {
+  std::mt19937 rng(4);
+  const std::size_t dims = 3;
+  std::vector<float> series = random_frames(60, dims, rng);
+  const std::vector<float> query(series.begin() + 20 * dims, series.begin() + 32 * dims);  // frames 20..31
+  auto cost = [&](std::size_t i, std::size_t j) {
+    double s = 0.0;
+    for (std::size_t d = 0; d < dims; ++d) {
+      const double x = static_cast<double>(query[i * dims + d]) - static_cast<double>(series[j * dims + d]);
+      s += x * x;
+    }
+    return std::sqrt(s);
+  };
+  const SubsequenceMatch r = dtw_subsequence(12, 60, cost);
+  EXPECT_EQ(r.cost, 0.0);
+  EXPECT_EQ(r.begin, 20u);
+  EXPECT_EQ(r.end, 31u);
+  SubsequenceOptions o;
+  o.abandon_above = -1.0;
+  EXPECT_EQ(dtw_subsequence(12, 60, cost, o).cost, kInf);
+  o.abandon_above = 0.0;
+  EXPECT_EQ(dtw_subsequence(12, 60, cost, o).cost, 0.0);
+  // Planted twice: equal costs, and the documented tie rule picks the smaller end column.
+  std::copy(query.begin(), query.end(), series.begin() + 40 * dims);  // frames 40..51
+  const SubsequenceMatch twice = dtw_subsequence(12, 60, cost);
+  EXPECT_EQ(twice.cost, 0.0);
+  EXPECT_EQ(twice.begin, 20u);
+  EXPECT_EQ(twice.end, 31u);
+  EXPECT_EQ(dtw_subsequence(0, 60, cost).cost, kInf);
+  EXPECT_EQ(dtw_subsequence(12, 0, cost).cost, kInf);
 }
 
 }  // namespace

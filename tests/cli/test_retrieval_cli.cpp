@@ -7,12 +7,16 @@
 #include <unistd.h>
 
 #include <cstdlib>
+#include <set>
+#include <string>
 
 using namespace cli_test;
 
 namespace {
 
-// One model and database of the sample CMU clips (2 epochs: the pipeline, not the quality).
+// One model and database of the sample CMU clips (10 epochs + 2 of fine-tuning: the pipeline,
+// not the quality; fewer epochs give every segment the same signature, which would let these
+// tests pass with a broken encoder, so EverySegmentFindsItselfFirst checks the codes differ).
 struct Trained {
   fs::path dir;
   std::string model, db;
@@ -25,7 +29,7 @@ const Trained& trained() {
     x.dir = tmp_dir("retrieval-" + std::to_string(::getpid()));
     x.model = quoted(x.dir / "m.dsm");
     x.db = quoted(x.dir / "m.dsdb");
-    CliResult r = run_cli("train " + sample("cmu/amc") + " --epochs 2 --finetune 1 --seed 3 -o " + x.model, x.dir);
+    CliResult r = run_cli("train " + sample("cmu/amc") + " --epochs 10 --finetune 2 --seed 3 -o " + x.model, x.dir);
     EXPECT_EQ(r.status, 0) << r.err;
     r = run_cli("index --model " + x.model + " " + sample("cmu/amc") + " -o " + x.db, x.dir);
     EXPECT_EQ(r.status, 0) << r.err;
@@ -76,6 +80,12 @@ TEST(RetrievalCli, EverySegmentFindsItselfFirst) {
   ASSERT_EQ(r.status, 0) << r.err;
   const std::size_t queries = count(r.out, "\"signature\": ");
   EXPECT_GE(queries, 2u) << r.out;
+  // The segments do not all share one code (a collapsed or broken encoder would pass the rest).
+  std::set<std::string> codes;
+  for (std::size_t at = r.out.find("\"signature\": \""); at != std::string::npos;
+       at = r.out.find("\"signature\": \"", at + 1))
+    codes.insert(r.out.substr(at + 14, 40));
+  EXPECT_GE(codes.size(), queries - 1) << r.out;
   // Once per query, and once more where the flat list of all results starts.
   EXPECT_EQ(count(r.out, "\"results\": [{\"rank\": 1, \"distance\": 0, \"channel_distances\": [0, 0, 0, 0, 0]"),
             queries + 1)

@@ -182,4 +182,61 @@ TEST(Signature, HashableInUnorderedSet) {
   EXPECT_EQ(std::hash<Signature160>{}(s), std::hash<Signature160>{}(Signature160(s)));
 }
 
+// The set above holds 1,000 signatures whatever hash() returns (equality resolves collisions),
+// so it cannot see a constant hash. These check the hash itself: distinct signatures hash apart,
+// every single-bit change moves it, and its low bits (the bucket index of std::unordered_*)
+// spread.
+template <std::size_t C, std::size_t B>
+void check_hash_spreads(std::uint64_t seed) {
+  using Sig = Signature<C, B>;
+  deepsig::Rng rng(seed);
+  std::unordered_set<Sig> sigs;
+  std::unordered_set<std::uint64_t> hashes;
+  std::unordered_set<std::uint64_t> low_bits;  // hash % 1024
+  while (sigs.size() < 1000) {
+    std::bitset<C * B> ref;
+    const Sig s = random_signature<C, B>(rng, ref);
+    if (!sigs.insert(s).second) continue;
+    hashes.insert(s.hash());
+    low_bits.insert(std::hash<Sig>{}(s) % 1024);
+  }
+  EXPECT_GE(hashes.size(), 990u) << C << "x" << B;
+  // 1,000 uniform draws from 1,024 buckets fill about 640 of them.
+  EXPECT_GE(low_bits.size(), 500u) << C << "x" << B;
+  // Single-bit flips of a random, the empty and the full signature each change the hash.
+  std::bitset<C * B> ref;
+  const std::array<Sig, 3> bases{random_signature<C, B>(rng, ref), Sig{}, Sig{}.set()};
+  for (const Sig& base : bases) {
+    for (std::size_t i = 0; i < C * B; ++i) {
+      EXPECT_NE(Sig(base).flip(i).hash(), base.hash()) << C << "x" << B << " bit " << i;
+    }
+  }
+}
+
+// The C * B signatures with one bit set should all hash apart; they do not today: in
+// Signature160, bits 62 and 124 alone give the same hash (0x1f4c189f0a19555d), and so do two
+// of the 256 one-bit Signature<4, 64>s. The boost-style combine h ^= w + c + (h << 6) + (h >> 2)
+// of index/signature.hpp cancels between words. Enable this test once hash() mixes each word
+// fully (for example h = splitmix64(h ^ splitmix64(w)) per word).
+template <std::size_t C, std::size_t B>
+void check_one_bit_signatures_hash_apart() {
+  using Sig = Signature<C, B>;
+  std::unordered_set<std::uint64_t> hashes;
+  for (std::size_t i = 0; i < C * B; ++i) hashes.insert(Sig{}.set(i).hash());
+  EXPECT_EQ(hashes.size(), C * B) << C << "x" << B;
+}
+
+TEST(Signature, DistinctSignaturesHashApart) {
+  check_hash_spreads<5, 32>(11);   // Signature160: three 64-bit words, the last one partial
+  check_hash_spreads<3, 7>(12);    // one partial word
+  check_hash_spreads<4, 64>(13);   // four whole words
+  check_hash_spreads<1, 16>(14);   // 16 bits: 65,536 values, so 1,000 distinct ones still fit
+}
+
+TEST(Signature, OneBitSignaturesHashApart) {
+  check_one_bit_signatures_hash_apart<5, 32>();
+  check_one_bit_signatures_hash_apart<4, 64>();
+  check_one_bit_signatures_hash_apart<3, 7>();
+}
+
 }  // namespace

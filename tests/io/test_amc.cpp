@@ -10,6 +10,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -51,6 +52,16 @@ using io_test::with_line_ends;
 std::string amc_error(const std::string& text) {
   try {
     (void)parse_amc(text, "t.amc", tiny());
+  } catch (const parse_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+/// As amc_error, at `frame_time` seconds per frame.
+std::string amc_error_at(const std::string& text, double frame_time) {
+  try {
+    (void)parse_amc(text, "t.amc", tiny(), frame_time);
   } catch (const parse_error& e) {
     return e.what();
   }
@@ -231,6 +242,61 @@ TEST(AmcErrors, FrameNumbers) {
   EXPECT_EQ(amc_error(replace(kTinyAmc, "\n2\n", "\n1.5\n")), "t.amc:9:1: error: expected frame number, found '1.5'");
 }
 
+// A negative frame number is called one (it was "values for bone '-1' before the first frame
+// number", or "unknown bone '-1'" after the first frame).
+TEST(AmcErrors, NegativeFrameNumbers) {
+  EXPECT_EQ(amc_error(replace(kTinyAmc, "\n1\n", "\n-1\n")), "t.amc:4:1: error: frame numbers must not be negative, found '-1'");
+  EXPECT_EQ(amc_error(replace(kTinyAmc, "\n2\n", "\n-2  \r\n")),
+            "t.amc:9:1: error: frame numbers must not be negative, found '-2'");
+  EXPECT_EQ(amc_error(replace(kTinyAmc, "\n1\n", "\n-0\n")), "t.amc:4:1: error: frame numbers must not be negative, found '-0'");
+  // Other tokens starting with '-' are still bone names: a bone line, or an unknown bone.
+  EXPECT_EQ(amc_error(replace(kTinyAmc, "\n2\n", "\n-x\n")), "t.amc:9:1: error: unknown bone '-x'");
+  EXPECT_EQ(amc_error(replace(kTinyAmc, "\n2\n", "\n-1 2\n")), "t.amc:9:1: error: unknown bone '-1'");
+}
+
+// The frame time is checked in every build (it was only a DEEPSIG_ASSERT): 1 / 4e-320 is an
+// infinite frame rate.
+TEST(AmcErrors, UnusableFrameTimes) {
+  for (const double t : {0.0, -1.0, 4e-320, std::numeric_limits<double>::infinity(),
+                         std::numeric_limits<double>::quiet_NaN()}) {
+    try {
+      (void)parse_amc(kTinyAmc, "t.amc", tiny(), t);
+      ADD_FAILURE() << "frame time " << t << " was accepted";
+    } catch (const parse_error& e) {
+      ADD_FAILURE() << "a parse_error (the file is fine): " << e.what();
+    } catch (const error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("t.amc: error: frame time ", 0), 0u) << e.what();
+      EXPECT_NE(std::string(e.what()).find("must be positive and finite, with a finite frame rate"), std::string::npos)
+          << e.what();
+    }
+  }
+  EXPECT_EQ(parse_amc(kTinyAmc, "t.amc", tiny(), 1e-300).frames(), 2u);
+  // 2 frames of 1e308 s: the duration is not finite.
+  EXPECT_EQ(amc_error_at(kTinyAmc, 1e308),
+            "t.amc:9:1: error: 2 frames at the given frame time last longer than a double can hold");
+  // One frame of 1e308 s is fine.
+  const std::string one_frame = std::string(kTinyAmc).substr(0, std::string(kTinyAmc).find("\n2\n") + 1);
+  EXPECT_EQ(parse_amc(one_frame, "t.amc", tiny(), 1e308).frames(), 1u);
+}
+
+// A UTF-8 byte order mark is skipped (it was "values for bone '\xef\xbb\xbf#!OML:ASF' before the
+// first frame number"); UTF-16 is refused with a message that says so.
+TEST(Amc, ByteOrderMarkAndUtf16) {
+  const Motion plain = parse_amc(kTinyAmc, "t.amc", tiny());
+  expect_same_motion(plain, parse_amc("\xEF\xBB\xBF" + std::string(kTinyAmc), "t.amc", tiny()));
+  expect_same_motion(plain, parse_amc("\xEF\xBB\xBF" + with_line_ends(kTinyAmc, "crlf"), "t.amc", tiny()));
+  // A file that starts with its first frame right after the mark.
+  const std::string body = std::string(kTinyAmc).substr(std::string(kTinyAmc).find("1\n"));
+  expect_same_motion(plain, parse_amc("\xEF\xBB\xBF" + body, "t.amc", tiny()));
+  EXPECT_EQ(amc_error("\xEF\xBB\xBF"), "t.amc:1:1: error: file is empty");
+  std::string le;
+  for (const char c : std::string(kTinyAmc)) le.append(1, c).append(1, '\0');
+  const std::string message = "t.amc:1:1: error: UTF-16 is not supported (convert the file to UTF-8)";
+  EXPECT_EQ(amc_error("\xFF\xFE" + le), message);
+  EXPECT_EQ(amc_error(le), message);
+  EXPECT_EQ(amc_error("\xFE\xFF" + std::string(1, '\0') + le.substr(0, le.size() - 1)), message);
+}
+
 TEST(AmcErrors, FilesInTestData) {
   // Small malformed files kept in tests/data/bad (CRLF line ends, as CMU ships them).
   io_test::expect_bad_files(
@@ -239,6 +305,8 @@ TEST(AmcErrors, FilesInTestData) {
           {"nan_value.amc", ":6:8: error: lfemur.rx value 'nan' is not finite"},
           {"value_before_frame.amc", ":4:1: error: values for bone 'root' before the first frame number"},
           {"empty.amc", ":1:1: error: file is empty"},
+          {"negative_frame.amc", ":4:1: error: frame numbers must not be negative, found '-1'"},
+          {"utf16be_bom.amc", ":1:1: error: UTF-16 is not supported (convert the file to UTF-8)"},
       },
       [](const fs::path& path) { (void)read_amc(path, tiny()); });
 }

@@ -353,8 +353,86 @@ TEST(AsfErrors, FilesInTestData) {
           {"truncated.asf", ":29:1: error: unexpected end of file: 'begin' of a bone on line 23 has no 'end'"},
           {"limits_mismatch.asf", ":30:5: error: bone 'lfemur' has 2 limits for 3 DOFs"},
           {"nan_length.asf", ":38:13: error: bone length 'nan' is not finite"},
+          {"long_bone.asf",
+           ":38:13: error: bone 'lowerback': direction * length is not finite (the bone ends out of the range of a "
+           "double)"},
+          {"utf16le_nobom.asf", ":1:1: error: UTF-16 is not supported (convert the file to UTF-8)"},
       },
       [](const fs::path& path) { (void)read_asf(path); });
+}
+
+// A bone whose direction * length overflows is reported at its length (it was reported at
+// the :root line, as "joint 'lhumerus' has a value that is not finite", the child that got the
+// offset).
+TEST(AsfErrors, OverflowingBoneIsReportedAtItsLength) {
+  const std::string big = replace(replace(kTinyAsf, "direction 0 1 0", "direction 0 10 0"), "length 2\n", "length 1e308\n");
+  EXPECT_EQ(asf_error(big),
+            "t.asf:38:13: error: bone 'lowerback': direction * length is not finite (the bone ends out of the range "
+            "of a double)");
+  // A leaf bone (its end site gets the offset) too.
+  EXPECT_EQ(asf_error(replace(replace(kTinyAsf, "direction 1 0 0", "direction -3 0 0"), "length 5\n", "length 1e308\n")),
+            "t.asf:47:13: error: bone 'lhumerus': direction * length is not finite (the bone ends out of the range "
+            "of a double)");
+  // Large but finite is fine.
+  EXPECT_EQ(asf_error(replace(kTinyAsf, "length 2\n", "length 1e308\n")), "");
+}
+
+namespace {
+
+/// An ASF with `bones` bones, all children of the root (50 per hierarchy line).
+std::string many_bones(std::size_t bones) {
+  std::string out =
+      ":version 1.10\n:name many\n:units\n  length 1\n  angle deg\n:root\n  order TX TY TZ RX RY RZ\n  axis XYZ\n"
+      "  position 0 0 0\n  orientation 0 0 0\n:bonedata\n";
+  for (std::size_t i = 0; i < bones; ++i) {
+    out += "  begin\n    id ";
+    out += std::to_string(i + 1);
+    out += "\n    name b";
+    out += std::to_string(i);
+    out += "\n    direction 0 1 0\n    length 1\n    axis 0 0 0 XYZ\n    dof rx\n  end\n";
+  }
+  out += ":hierarchy\n  begin\n";
+  for (std::size_t i = 0; i < bones; ++i) {
+    if (i % 50 == 0) out += i == 0 ? "    root" : "\n    root";
+    out += " b";
+    out += std::to_string(i);
+  }
+  out += "\n  end\n";
+  return out;
+}
+
+}  // namespace
+
+// The bone count is capped at kMaxFileJoints (the cap BVH applies to its joints), with the
+// error at the first bone too many; a file at the cap parses (quickly: building the skeleton
+// is linear in the bones now, it was quadratic).
+TEST(AsfErrors, BoneCountIsCapped) {
+  const Skeleton at_cap = parse_asf(many_bones(kMaxFileJoints), "t.asf");
+  EXPECT_EQ(at_cap.bone_count(), kMaxFileJoints + 1);  // the bones and the root
+  EXPECT_EQ(at_cap.joint_count(), 2 * kMaxFileJoints + 1);
+  EXPECT_EQ(at_cap.joint(at_cap.joint_count() - 2).name, "b" + std::to_string(kMaxFileJoints - 1));
+
+  // The 'begin' of bone kMaxFileJoints + 1: after 11 header lines and 8 lines per bone.
+  const std::size_t line = 11 + 8 * kMaxFileJoints + 1;
+  EXPECT_EQ(asf_error(many_bones(kMaxFileJoints + 1)),
+            "t.asf:" + std::to_string(line) + ":3: error: more than " + std::to_string(kMaxFileJoints) + " bones");
+}
+
+// A UTF-8 byte order mark is skipped (it was "expected a section keyword such as ':bonedata',
+// found '\xef\xbb\xbf#'"); UTF-16 is refused with a message that says so.
+TEST(Asf, ByteOrderMarkAndUtf16) {
+  const Skeleton plain = parse_asf(kTinyAsf, "t.asf");
+  expect_same_skeleton(plain, parse_asf("\xEF\xBB\xBF" + std::string(kTinyAsf), "t.asf"));
+  expect_same_skeleton(plain, parse_asf("\xEF\xBB\xBF" + with_line_ends(kTinyAsf, "crlf"), "t.asf"));
+  EXPECT_EQ(asf_error("\xEF\xBB\xBF"), "t.asf:1:1: error: file is empty");
+  EXPECT_EQ(asf_error("\xEF\xBB\xBF\xEF\xBB\xBF:name x\n"),
+            "t.asf:1:4: error: expected a section keyword such as ':bonedata', found '\\xef\\xbb\\xbf:name'");
+  std::string le;
+  for (const char c : std::string(kTinyAsf)) le.append(1, c).append(1, '\0');
+  const std::string message = "t.asf:1:1: error: UTF-16 is not supported (convert the file to UTF-8)";
+  EXPECT_EQ(asf_error("\xFF\xFE" + le), message);
+  EXPECT_EQ(asf_error(le), message);
+  EXPECT_EQ(asf_error("\xFE\xFF" + std::string(1, '\0') + le.substr(0, le.size() - 1)), message);  // UTF-16 BE
 }
 
 // ---- the corpus -----------------------------------------------------------------------------

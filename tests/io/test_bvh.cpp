@@ -10,6 +10,7 @@
 #include <bit>
 #include <cctype>
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
@@ -272,6 +273,12 @@ TEST(BvhRead, MalformedFilesGiveExactMessages) {
        "out_of_range_value.bvh:25:8: error: frame 2: value '1e999' for channel Hips.Zposition is out of range"},
       {"extra_values.bvh",
        "extra_values.bvh:24:26: error: frame 1 has more values than the 12 channels of the hierarchy: '7' is value 13"},
+      {"tiny_frame_time.bvh",
+       "tiny_frame_time.bvh:23:13: error: frame time '4e-320' is too small (1 / frame time is not a finite frame rate)"},
+      {"huge_frame_time.bvh",
+       "huge_frame_time.bvh:23:13: error: frame time '1e308' is too large (2 frames last longer than a double can "
+       "hold)"},
+      {"utf16le_bom.bvh", "utf16le_bom.bvh:1:1: error: UTF-16 is not supported (convert the file to UTF-8)"},
   };
   const fs::path dir = fs::path(DEEPSIG_TEST_DATA_DIR) / "bad";
   for (const BadFile& c : cases) {
@@ -283,6 +290,55 @@ TEST(BvhRead, MalformedFilesGiveExactMessages) {
   std::size_t on_disk = 0;
   for (const auto& e : fs::directory_iterator(dir)) on_disk += e.path().extension() == ".bvh" ? 1 : 0;
   EXPECT_EQ(on_disk, std::size(cases));
+}
+
+// A frame time must give a finite frame rate and duration: before, 4e-320 read as an infinite
+// rate and 1e308 as an infinite duration (which `deepsig info --json` printed as `inf`).
+TEST(BvhRead, FrameTimeGivesAFiniteRateAndDuration) {
+  const std::string s(kSmall);
+  auto with_time = [&](const char* t) { return replace_all(s, "Frame Time: 0.0333333", std::string("Frame Time: ") + t); };
+  EXPECT_EQ(parse_message(with_time("4e-320"), "t.bvh"),
+            "t.bvh:23:13: error: frame time '4e-320' is too small (1 / frame time is not a finite frame rate)");
+  EXPECT_EQ(parse_message(with_time("1e308"), "t.bvh"),
+            "t.bvh:23:13: error: frame time '1e308' is too large (2 frames last longer than a double can hold)");
+  // The smallest frame time with a finite rate, and a huge one with a finite duration, read.
+  const Clip small = deepsig::parse_bvh(with_time("1e-300"), "t.bvh");
+  EXPECT_TRUE(std::isfinite(small.motion.fps()));
+  const Clip large = deepsig::parse_bvh(with_time("1e300"), "t.bvh");
+  EXPECT_TRUE(std::isfinite(large.motion.duration()));
+  EXPECT_GT(large.motion.fps(), 0.0);
+  // With no frames, a huge frame time has a zero duration and a positive rate.
+  std::string none = replace_all(with_time("1e308"), "Frames: 2", "Frames: 0");
+  none = none.substr(0, none.find("Frame Time: 1e308") + std::string("Frame Time: 1e308\n").size());
+  EXPECT_EQ(deepsig::parse_bvh(none, "t.bvh").motion.duration(), 0.0);
+}
+
+// A UTF-8 byte order mark is skipped; UTF-16 and UTF-32 files (with a mark, or UTF-16 without
+// one) are refused with a message that says so, instead of "expected HIERARCHY, found '\xff...".
+TEST(BvhRead, ByteOrderMarksAndUtf16) {
+  const std::string s(kSmall);
+  const Clip plain = deepsig::parse_bvh(s, "t.bvh");
+  const Clip bom = deepsig::parse_bvh("\xEF\xBB\xBF" + s, "t.bvh");
+  expect_same_skeleton(plain.skeleton, bom.skeleton);
+  expect_same_motion(plain.motion, bom.motion);
+  auto utf16 = [&](bool big_endian) {
+    std::string out;
+    for (const char c : s) {
+      if (big_endian) out += '\0';
+      out += c;
+      if (!big_endian) out += '\0';
+    }
+    return out;
+  };
+  const std::string utf16_message = "t.bvh:1:1: error: UTF-16 is not supported (convert the file to UTF-8)";
+  EXPECT_EQ(parse_message("\xFF\xFE" + utf16(false), "t.bvh"), utf16_message);
+  EXPECT_EQ(parse_message("\xFE\xFF" + utf16(true), "t.bvh"), utf16_message);
+  EXPECT_EQ(parse_message(utf16(false), "t.bvh"), utf16_message);
+  EXPECT_EQ(parse_message(utf16(true), "t.bvh"), utf16_message);
+  EXPECT_EQ(parse_message(std::string("\xFF\xFE\0\0H\0\0\0", 8), "t.bvh"),
+            "t.bvh:1:1: error: UTF-32 is not supported (convert the file to UTF-8)");
+  // A NUL later in the file is an unexpected byte where it stands, not "UTF-16".
+  EXPECT_EQ(parse_message(std::string("HIERARCHY\nROOT\0", 15), "t.bvh").find("UTF-16"), std::string::npos);
 }
 
 TEST(BvhRead, MoreMalformedInputs) {

@@ -159,6 +159,22 @@ TEST(SegmentTable, ErrorMessages) {
   EXPECT_EQ(table_error("file\tlabel\n", o), "t.tsv:1:1: error: missing column 'trial' (the header has: file, label)");
 }
 
+// UTF-16 tables (a spreadsheet's "Unicode text" export) are refused with a message that says
+// so; before, the header became one column with NUL bytes in it ("missing column 'file' (the
+// header has: \xff\xfef...)").
+TEST(SegmentTable, Utf16IsRefused) {
+  const std::string text = "file\tstart_frame\tend_frame\na.amc\t1\t10\n";
+  std::string le;
+  for (const char c : text) le.append(1, c).append(1, '\0');
+  const std::string message = "t.tsv:1:1: error: UTF-16 is not supported (convert the file to UTF-8)";
+  EXPECT_EQ(table_error("\xFF\xFE" + le), message);
+  EXPECT_EQ(table_error(le), message);
+  EXPECT_EQ(table_error("\xFE\xFF" + std::string(1, '\0') + le.substr(0, le.size() - 1)), message);
+  // The UTF-8 mark is still skipped, and positions on line 1 count its bytes.
+  EXPECT_EQ(parse_segment_table("\xEF\xBB\xBF" + text, "t.tsv", kBase).size(), 1u);
+  EXPECT_EQ(table_error("\xEF\xBB\xBF" "file\tlabel\tfile\n"), "t.tsv:1:15: error: duplicate column 'file'");
+}
+
 TEST(SegmentTable, CheckRange) {
   const std::vector<SegmentRow> rows =
       parse_segment_table("file\tstart_frame\tend_frame\nclip.amc\t10\t343\n", "t.tsv", "/d");

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "isa/kernel_sets.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -21,6 +23,11 @@ using deepsig::BernoulliRbm;
 using deepsig::GaussianRbm;
 using deepsig::Matrix;
 using deepsig::Rng;
+
+// Every test runs once per kernel set the CPU supports (KernelSets/Rbm.*/avx512 etc.): the
+// products, sampling and update passes of training are compiled per set.
+class Rbm : public deepsig_test::KernelSetTest {};
+DEEPSIG_TEST_ALL_KERNEL_SETS(Rbm);
 
 template <class R>
 void randomize(R& rbm, Rng& rng, double scale) {
@@ -55,7 +62,7 @@ double brute_log_z(const BernoulliRbm& r) {
   return std::log(z);
 }
 
-TEST(Rbm, ExactPartitionFunctionMatchesBruteForce) {
+TEST_P(Rbm, ExactPartitionFunctionMatchesBruteForce) {
   Rng rng(1);
   for (auto [nv, nh] : {std::pair{6u, 4u}, std::pair{4u, 6u}, std::pair{5u, 5u}, std::pair{1u, 3u}}) {
     BernoulliRbm r(nv, nh);
@@ -75,7 +82,7 @@ TEST(Rbm, ExactPartitionFunctionMatchesBruteForce) {
   EXPECT_NEAR(total, 1.0, 1e-9);
 }
 
-TEST(Rbm, PartitionFunctionRejectsLargeModels) {
+TEST_P(Rbm, PartitionFunctionRejectsLargeModels) {
   BernoulliRbm r(30, 30);
   EXPECT_THROW((void)r.log_partition(), deepsig::training_error);
 }
@@ -95,7 +102,7 @@ Matrix<float> prototype_data(std::size_t n, Rng& rng) {
   return d;
 }
 
-TEST(Rbm, CdTrainingRaisesExactLogLikelihood) {
+TEST_P(Rbm, CdTrainingRaisesExactLogLikelihood) {
   Rng rng(2);
   const Matrix<float> data = prototype_data(600, rng);
   BernoulliRbm r(6, 4);
@@ -139,7 +146,7 @@ std::vector<double> exact_weight_gradient(const BernoulliRbm& r, const Matrix<fl
   return g;
 }
 
-TEST(Rbm, Cd1GradientPointsAlongExactGradient) {
+TEST_P(Rbm, Cd1GradientPointsAlongExactGradient) {
   Rng rng(3);
   const Matrix<float> data = prototype_data(200, rng);
   double cos_sum = 0.0;
@@ -169,7 +176,7 @@ TEST(Rbm, Cd1GradientPointsAlongExactGradient) {
   EXPECT_GT(cos_sum / models, 0.8);
 }
 
-TEST(Rbm, GaussianRbmSeparatesClusters) {
+TEST_P(Rbm, GaussianRbmSeparatesClusters) {
   Rng rng(4);
   const std::size_t n = 400, d = 20;
   Matrix<float> data(n, d);
@@ -206,7 +213,7 @@ TEST(Rbm, GaussianRbmSeparatesClusters) {
   EXPECT_LT(g.reconstruction_error(data), 0.5);  // most of the unit variance is explained
 }
 
-TEST(Rbm, ConstantColumnsGiveNoNaN) {
+TEST_P(Rbm, ConstantColumnsGiveNoNaN) {
   Rng rng(5);
   Matrix<float> data(300, 10);
   for (std::size_t r = 0; r < 300; ++r) {
@@ -229,7 +236,7 @@ TEST(Rbm, ConstantColumnsGiveNoNaN) {
   }
 }
 
-TEST(Rbm, HugeLearningRateThrowsTrainingError) {
+TEST_P(Rbm, HugeLearningRateThrowsTrainingError) {
   Rng rng(6);
   Matrix<float> data(200, 12);
   for (std::size_t r = 0; r < 200; ++r) {
@@ -250,7 +257,7 @@ TEST(Rbm, HugeLearningRateThrowsTrainingError) {
   }
 }
 
-TEST(Rbm, BadShapesAndOptionsThrow) {
+TEST_P(Rbm, BadShapesAndOptionsThrow) {
   Rng rng(7);
   Matrix<float> data(10, 5);
   BernoulliRbm r(6, 3);
@@ -266,7 +273,7 @@ TEST(Rbm, BadShapesAndOptionsThrow) {
   EXPECT_THROW((void)ok.train(empty, {}, rng), deepsig::training_error);
 }
 
-TEST(Rbm, ProgressCallbackCanStop) {
+TEST_P(Rbm, ProgressCallbackCanStop) {
   Rng rng(8);
   const Matrix<float> data = prototype_data(100, rng);
   BernoulliRbm r(6, 4);
@@ -286,31 +293,41 @@ TEST(Rbm, ProgressCallbackCanStop) {
   EXPECT_EQ(history.size(), 3u);
 }
 
-TEST(Rbm, SameSeedSameModelForAnyThreadCount) {
+// The products must be large enough to be split (above the GEMM's parallel threshold, 2^18
+// multiply-adds: batch 100 x 120 visible x 64 hidden), and the test checks that the two-thread
+// run really ran split products and the one-thread runs did not.
+TEST_P(Rbm, SameSeedSameModelForAnyThreadCount) {
   Rng data_rng(9);
-  Matrix<float> data(500, 40);
+  Matrix<float> data(500, 120);
   for (std::size_t r = 0; r < 500; ++r) {
     for (float& x : data.row(r)) x = static_cast<float>(data_rng.normal());
   }
-  auto run = [&](unsigned threads, std::uint32_t k) {
+  auto& split = deepsig::detail::gemm::parallel_products();
+  auto run = [&](unsigned threads, std::uint32_t k, std::uint64_t& splits) {
     Rng rng(1234);
-    GaussianRbm g(40, 30);
+    GaussianRbm g(120, 64);
     g.initialize(rng, 0.01f);
     deepsig::RbmTrainOptions opt;
     opt.epochs = 3;
     opt.threads = threads;
     opt.cd_k = k;
+    const std::uint64_t before = split.load();
     (void)g.train(data, opt, rng);
+    splits = split.load() - before;
     return g;
   };
-  const GaussianRbm a = run(1, 1), b = run(1, 1), c = run(2, 1);
+  std::uint64_t sa = 0, sb = 0, sc = 0, sd = 0;
+  const GaussianRbm a = run(1, 1, sa), b = run(1, 1, sb), c = run(2, 1, sc);
+  EXPECT_EQ(sa, 0u);
+  EXPECT_EQ(sb, 0u);
+  EXPECT_GE(sc, 3u * 5u * 3u) << "the two-thread run must split its products (3 per batch, 5 batches, 3 epochs)";
   EXPECT_TRUE(a == b);
   EXPECT_TRUE(a == c);
-  const GaussianRbm d = run(1, 3);
+  const GaussianRbm d = run(1, 3, sd);
   EXPECT_FALSE(a == d);  // CD-3 really runs more Gibbs steps
 }
 
-TEST(Rbm, VisibleMeansAndEncodeAreConsistent) {
+TEST_P(Rbm, VisibleMeansAndEncodeAreConsistent) {
   Rng rng(10);
   BernoulliRbm r(5, 3);
   randomize(r, rng, 1.0);
@@ -346,7 +363,7 @@ TEST(Rbm, VisibleMeansAndEncodeAreConsistent) {
 // random stream and compares. Only rounding may differ (the fused step adds in another order),
 // so the models agree to float precision, not to the bit. 330 rows x 40 -> 37: a ragged last
 // batch, several register tiles and panels, momentum switching after epoch 1.
-TEST(Rbm, TrainFollowsTheDocumentedUpdate) {
+TEST_P(Rbm, TrainFollowsTheDocumentedUpdate) {
   Rng data_rng(19);
   Matrix<float> data(330, 40);
   for (std::size_t r = 0; r < data.rows(); ++r) {
@@ -410,6 +427,45 @@ TEST(Rbm, TrainFollowsTheDocumentedUpdate) {
   EXPECT_GT(max_w, 0.05);  // the weights did move
   EXPECT_LT(max_diff, 1e-4 * max_w);
   for (std::size_t j = 0; j < 37; ++j) EXPECT_NEAR(a.hidden_bias()[j], b.hidden_bias()[j], 1e-5);
+}
+
+// Training under each kernel set: the two FMA sets (avx2, avx512) give the same model bit for
+// bit (same summation order, same contractions), the baseline set a different one in the last
+// bits (it rounds every multiply and add). A kernel region that lost its target attributes
+// would make avx2 equal to baseline; one with the wrong tile or a mixed layout would make it
+// differ from avx512.
+TEST(RbmKernelSets, FmaSetsTrainTheSameModelBaselineDiffersInTheLastBits) {
+  if (!deepsig::kernel_set_supported(deepsig::KernelSet::baseline) ||
+      !deepsig::kernel_set_supported(deepsig::KernelSet::avx512))
+    GTEST_SKIP() << "needs run-time dispatch and an AVX-512 CPU";
+  Rng data_rng(29);
+  Matrix<float> data(300, 75);
+  for (std::size_t r = 0; r < data.rows(); ++r) {
+    for (float& x : data.row(r)) x = static_cast<float>(data_rng.normal());
+  }
+  std::vector<GaussianRbm> models;
+  for (const deepsig::KernelSet s :
+       {deepsig::KernelSet::baseline, deepsig::KernelSet::avx2, deepsig::KernelSet::avx512}) {
+    const deepsig_test::ScopedKernelSet cap(s);
+    Rng rng(4321);
+    GaussianRbm g(75, 33);
+    g.initialize(rng, 0.01f);
+    deepsig::RbmTrainOptions opt;
+    opt.epochs = 2;
+    opt.batch_size = 50;
+    (void)g.train(data, opt, rng);
+    models.push_back(g);
+  }
+  EXPECT_TRUE(models[1] == models[2]);
+  // (GCC contracts only from -O2 on: in an -O0 or -O1 build every set gives the baseline bits.)
+  if (deepsig::detail::random::contracts(deepsig::KernelSet::avx2)) {
+    EXPECT_FALSE(models[0] == models[1]);
+  }
+  double max_diff = 0.0;
+  for (std::size_t i = 0; i < 75; ++i)
+    for (std::size_t j = 0; j < 33; ++j)
+      max_diff = std::max(max_diff, static_cast<double>(std::abs(models[0].weights()(i, j) - models[1].weights()(i, j))));
+  EXPECT_LT(max_diff, 1e-4);
 }
 
 }  // namespace

@@ -69,16 +69,20 @@ TEST(EncoderStack, GreedyTrainingVisitsEveryLayerInOrder) {
   EXPECT_GT(s.upper(2).max_abs_weight(), 0.0);
 }
 
-TEST(EncoderStack, StopLeavesUpperLayersUntrained) {
+TEST(EncoderStack, StopLeavesTheStackAsItWas) {
   Rng rng(2);
   const Matrix<float> data = random_data(50, 5, rng);
   EncoderStack<LayerSizes<4, 2>> s(5);
+  const auto before = s;
   deepsig::StackTrainOptions opt;
   opt.gaussian.epochs = 5;
   int calls = 0;
   const auto report = s.train(data, opt, rng, 0, "s", [&](const deepsig::EpochStats&) { return ++calls < 2; });
   EXPECT_TRUE(report.stopped);
   EXPECT_EQ(calls, 2);
+  // Transactional (stack.hpp): not a trained bottom under an untrained top, the old stack.
+  EXPECT_TRUE(s == before);
+  EXPECT_EQ(s.bottom().max_abs_weight(), 0.0);
   EXPECT_EQ(s.upper(1).max_abs_weight(), 0.0);
 }
 

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "isa/kernel_sets.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -22,6 +24,10 @@ using deepsig::MatrixView;
 namespace dg = deepsig::detail::gemm;
 
 enum class Form { nn, tn, nt };
+
+// Every test of the suite runs once per kernel set the CPU supports (KernelSets/Gemm.*/avx2).
+class Gemm : public deepsig_test::KernelSetTest {};
+DEEPSIG_TEST_ALL_KERNEL_SETS(Gemm);
 
 const char* name(Form f) { return f == Form::nn ? "nn" : (f == Form::tn ? "tn" : "nt"); }
 
@@ -70,7 +76,7 @@ template <class S, bool Vector>
 void run_kernel(Form f, MatrixView<const S> a, MatrixView<const S> b, MatrixView<S> c, S alpha, S beta, GemmOptions o) {
   const dg::Op ta = f == Form::tn ? dg::Op::t : dg::Op::n;
   const dg::Op tb = f == Form::nt ? dg::Op::t : dg::Op::n;
-  dg::product_with<S, Vector>(a, ta, b, tb, c, alpha, beta, o);
+  dg::product_with<S, Vector>(deepsig::active_kernel_set(), a, ta, b, tb, c, alpha, beta, o);
 }
 
 template <class S>
@@ -137,7 +143,7 @@ void sweep_sizes(Runner run, unsigned seed) {
         }
 }
 
-TEST(Gemm, AllSizeMixesFloat) {
+TEST_P(Gemm, AllSizeMixesFloat) {
   sweep_sizes<float>(
       [](Form f, MatrixView<const float> a, MatrixView<const float> b, MatrixView<float> c, float al, float be) {
         run_fast<float>(f, a, b, c, al, be, {});
@@ -145,7 +151,7 @@ TEST(Gemm, AllSizeMixesFloat) {
       1u);
 }
 
-TEST(Gemm, AllSizeMixesDouble) {
+TEST_P(Gemm, AllSizeMixesDouble) {
   sweep_sizes<double>(
       [](Form f, MatrixView<const double> a, MatrixView<const double> b, MatrixView<double> c, double al, double be) {
         run_fast<double>(f, a, b, c, al, be, {});
@@ -153,7 +159,7 @@ TEST(Gemm, AllSizeMixesDouble) {
       2u);
 }
 
-TEST(Gemm, PlainLoopKernelAllSizeMixes) {
+TEST_P(Gemm, PlainLoopKernelAllSizeMixes) {
   sweep_sizes<float>(
       [](Form f, MatrixView<const float> a, MatrixView<const float> b, MatrixView<float> c, float al, float be) {
         run_kernel<float, false>(f, a, b, c, al, be, {});
@@ -161,7 +167,7 @@ TEST(Gemm, PlainLoopKernelAllSizeMixes) {
       3u);
 }
 
-TEST(Gemm, PlainLoopKernelAllSizeMixesDouble) {
+TEST_P(Gemm, PlainLoopKernelAllSizeMixesDouble) {
   sweep_sizes<double>(
       [](Form f, MatrixView<const double> a, MatrixView<const double> b, MatrixView<double> c, double al, double be) {
         run_kernel<double, false>(f, a, b, c, al, be, {});
@@ -170,8 +176,8 @@ TEST(Gemm, PlainLoopKernelAllSizeMixesDouble) {
 }
 
 #if defined(__GNUC__)
-// The default kernel depends on compiler and flags; both kernels are checked explicitly.
-TEST(Gemm, VectorKernelAllSizeMixes) {
+// The default kernel depends on the compiler; both kernels are checked explicitly.
+TEST_P(Gemm, VectorKernelAllSizeMixes) {
   sweep_sizes<float>(
       [](Form f, MatrixView<const float> a, MatrixView<const float> b, MatrixView<float> c, float al, float be) {
         run_kernel<float, true>(f, a, b, c, al, be, {});
@@ -185,7 +191,7 @@ TEST(Gemm, VectorKernelAllSizeMixes) {
 }
 #endif
 
-TEST(Gemm, AlphaBetaVariants) {
+TEST_P(Gemm, AlphaBetaVariants) {
   std::mt19937 rng(5);
   const float alphas[] = {1.0f, -0.5f, 0.0f, 2.0f};
   const float betas[] = {1.0f, 0.0f, 0.25f, -1.0f};
@@ -198,7 +204,7 @@ TEST(Gemm, AlphaBetaVariants) {
                                   float a1, float b1) { run_fast<float>(ff, a, b, c, a1, b1, {}); });
 }
 
-TEST(Gemm, BetaZeroIgnoresNaNInC) {
+TEST_P(Gemm, BetaZeroIgnoresNaNInC) {
   Matrix<float> a(9, 11, 1.0f), b(11, 35, 0.5f);
   Matrix<float> c(9, 35, std::numeric_limits<float>::quiet_NaN());
   deepsig::gemm_nn(a, b, c, 2.0f, 0.0f);
@@ -208,7 +214,7 @@ TEST(Gemm, BetaZeroIgnoresNaNInC) {
   EXPECT_EQ(r, c);
 }
 
-TEST(Gemm, EmptyDimensions) {
+TEST_P(Gemm, EmptyDimensions) {
   Matrix<float> a(0, 5), b(5, 3), c(0, 3);
   deepsig::gemm_nn(a, b, c);  // nothing to do
   EXPECT_TRUE(c.empty());
@@ -236,7 +242,7 @@ void check_threads_bit_identical(Form f, std::size_t m, std::size_t n, std::size
   expect_close(c2, want, k, 1.25, std::string("threads=2 ") + name(f));
 }
 
-TEST(Gemm, ThreadCountDoesNotChangeBits) {
+TEST_P(Gemm, ThreadCountDoesNotChangeBits) {
   unsigned seed = 10;
   for (Form f : {Form::nn, Form::tn, Form::nt}) {
     check_threads_bit_identical<float>(f, 750, 200, 300, seed++);  // splits rows
@@ -246,7 +252,7 @@ TEST(Gemm, ThreadCountDoesNotChangeBits) {
   }
 }
 
-TEST(Gemm, OwningAndFixedMatricesAsOperands) {
+TEST_P(Gemm, OwningAndFixedMatricesAsOperands) {
   Matrix<double> a(2, 3), b(3, 2), c(2, 2);
   for (std::size_t i = 0; i < 6; ++i) {
     a.data()[i] = static_cast<double>(i + 1);  // [1 2 3; 4 5 6]
@@ -267,7 +273,7 @@ TEST(Gemm, OwningAndFixedMatricesAsOperands) {
 // Every micro-tile variant (full, half height, half width, both; pre-broadcast A at SSE2)
 // at every ISA: m and n around the multiples of the register tiles (4..8 rows, 8..32
 // columns), k below and above kc.
-TEST(Gemm, EdgeTileVariants) {
+TEST_P(Gemm, EdgeTileVariants) {
   std::mt19937 rng(21);
   const std::size_t ms[] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 12, 13, 17};
   const std::size_t ns[] = {1, 4, 8, 9, 15, 16, 17, 24, 31, 32, 33, 48, 63};
@@ -311,7 +317,7 @@ void check_packed(Form f, std::size_t m, std::size_t n, std::size_t k, unsigned 
                             << " differs from the unpacked product";
 }
 
-TEST(Gemm, PackedMatrixMatchesUnpackedBits) {
+TEST_P(Gemm, PackedMatrixMatchesUnpackedBits) {
   std::mt19937 rng(31);
   for (Form f : {Form::nn, Form::tn, Form::nt}) {
     for (std::size_t m : {std::size_t{1}, std::size_t{33}, std::size_t{100}})
@@ -324,7 +330,7 @@ TEST(Gemm, PackedMatrixMatchesUnpackedBits) {
   }
 }
 
-TEST(Gemm, PackedMatrixRepackReusesBufferCorrectly) {
+TEST_P(Gemm, PackedMatrixRepackReusesBufferCorrectly) {
   std::mt19937 rng(41);
   Matrix<float> big(300, 70), small(9, 5), a(4, 9), c(4, 5), want(4, 5);
   fill_random(big.view(), rng);
@@ -355,7 +361,7 @@ TEST(Gemm, PackedMatrixRepackReusesBufferCorrectly) {
 // row counts around the register tile (8 at AVX2 and SSE2, 10 at AVX-512) and the row block
 // (mc: 96 or 90), and k chosen so that the parents' strides (k + 5 for nn and nt, m + 5 for tn)
 // include multiples of 256 bytes.
-TEST(Gemm, DirectAndPackedAAtTileAndBlockBorders) {
+TEST_P(Gemm, DirectAndPackedAAtTileAndBlockBorders) {
   std::mt19937 rng(51);
   for (Form f : {Form::nn, Form::tn, Form::nt})
     for (std::size_t m : {9u, 10u, 11u, 19u, 20u, 59u, 89u, 90u, 91u, 96u, 97u, 100u, 181u})
@@ -368,7 +374,7 @@ TEST(Gemm, DirectAndPackedAAtTileAndBlockBorders) {
 
 // Reading A in place or from packed panels must not change a bit: the same A stored with a
 // stride of 64 floats (256 bytes: always packed) and of 67 floats (read in place on AVX).
-TEST(Gemm, ResultDoesNotDependOnAStride) {
+TEST_P(Gemm, ResultDoesNotDependOnAStride) {
   std::mt19937 rng(52);
   for (Form f : {Form::nn, Form::tn}) {
     // op(A) is m x k; A's row length (k for nn, m for tn) must fit the 64-float stride.
@@ -395,7 +401,7 @@ TEST(Gemm, ResultDoesNotDependOnAStride) {
 // repack_rows after changing strips of the source gives the panels of a fresh pack, in both
 // orientations: whole panel-wide strips, a ragged last strip, and (not transposed) strips that
 // straddle a depth block (kc = 256).
-TEST(Gemm, RepackRowsMatchesFreshPack) {
+TEST_P(Gemm, RepackRowsMatchesFreshPack) {
   std::mt19937 rng(53);
   Matrix<float> w(750, 200), x(37, 750), h(37, 200), got(37, 200), want(37, 200), gotv(37, 750), wantv(37, 750);
   fill_random(w.view(), rng);
@@ -404,7 +410,7 @@ TEST(Gemm, RepackRowsMatchesFreshPack) {
   deepsig::PackedMatrix<float> pw, pwt;
   pw.pack(w);
   pwt.pack_transposed(w);
-  const std::size_t strip = deepsig::PackedMatrix<float>::panel_width();
+  const std::size_t strip = pw.panel_width();
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   auto change = [&](std::size_t first, std::size_t count) {
     for (std::size_t i = first; i < first + count; ++i)
@@ -426,6 +432,81 @@ TEST(Gemm, RepackRowsMatchesFreshPack) {
   deepsig::gemm_nn(h, pwt, gotv, 1.0f, 0.0f);
   deepsig::gemm_nt(h, w, wantv, 1.0f, 0.0f);
   EXPECT_TRUE(gotv == wantv);
+}
+
+// A PackedMatrix records the kernel set it was packed for and its panel width (the register
+// tile: 8, 16 or 32 floats). Used under another set (the cap changed after packing), the
+// product must give exactly the other set's unpacked bits, never a mix of two layouts (before
+// run-time dispatch, two translation units built with different -march flags computed wrong
+// products this way).
+TEST_P(Gemm, PackedMatrixUsedUnderAnotherKernelSet) {
+  std::mt19937 rng(61);
+  const std::size_t widths[] = {8, 16, 32};
+  Matrix<float> a(37, 300), b(300, 61), bt(61, 300);
+  fill_random(a.view(), rng);
+  fill_random(b.view(), rng);
+  for (std::size_t i = 0; i < 300; ++i)
+    for (std::size_t j = 0; j < 61; ++j) bt(j, i) = b(i, j);
+  deepsig::PackedMatrix<float> pb, pbt;
+  pb.pack(b);
+  pbt.pack_transposed(bt);
+  EXPECT_EQ(pb.kernel_set(), GetParam());
+  EXPECT_EQ(pb.panel_width(), widths[static_cast<int>(GetParam())]);
+  for (const deepsig::KernelSet other :
+       {deepsig::KernelSet::baseline, deepsig::KernelSet::avx2, deepsig::KernelSet::avx512}) {
+    if (!deepsig::kernel_set_supported(other)) continue;
+    const deepsig_test::ScopedKernelSet cap(other);
+    if (deepsig::active_kernel_set() != other) continue;  // a lower DEEPSIG_MAX_ISA
+    Matrix<float> want(37, 61), got(37, 61), got_t(37, 61), ref(37, 61);
+    deepsig::gemm_nn(a, b, want, 1.0f, 0.0f);
+    deepsig::gemm_nn(a, pb, got, 1.0f, 0.0f);
+    deepsig::gemm_nn(a, pbt, got_t, 1.0f, 0.0f);
+    EXPECT_TRUE(got == want) << "packed for " << deepsig::kernel_set_name(GetParam()) << ", used under "
+                             << deepsig::kernel_set_name(other);
+    EXPECT_TRUE(got_t == want) << "transposed, packed for " << deepsig::kernel_set_name(GetParam())
+                               << ", used under " << deepsig::kernel_set_name(other);
+    deepsig::gemm_reference_nn(a, b, ref, 1.0f, 0.0f);
+    expect_close(got, ref, 300, 1.0, "packed under another set vs reference");
+  }
+}
+
+// A threaded call (threads > 1, product above the parallel threshold) really splits, and a
+// single-threaded or small one does not: the counter the RBM and encoder tests rely on to know
+// that their "any thread count" checks ran threaded products.
+TEST_P(Gemm, ParallelProductsAreCounted) {
+  std::mt19937 rng(62);
+  Matrix<float> a(100, 750), b(750, 200), c(100, 200);
+  fill_random(a.view(), rng);
+  fill_random(b.view(), rng);
+  auto& counter = dg::parallel_products();
+  const auto before = counter.load();
+  deepsig::gemm_nn(a, b, c, 1.0f, 0.0f, GemmOptions{1});
+  EXPECT_EQ(counter.load(), before);
+  deepsig::gemm_nn(a, b, c, 1.0f, 0.0f, GemmOptions{2});
+  EXPECT_EQ(counter.load(), before + 1);
+  Matrix<float> sa(5, 7), sb(7, 3), sc(5, 3);
+  deepsig::gemm_nn(sa, sb, sc, 1.0f, 0.0f, GemmOptions{2});  // too small to split
+  EXPECT_EQ(counter.load(), before + 1);
+}
+
+// The two FMA sets sum every element in the same order (kc blocks, one FMA per k), so they
+// agree bit for bit although their tiles differ (6 x 16 and 10 x 32); the baseline set rounds
+// each multiply and add separately and is only close.
+TEST(GemmKernelSets, FmaSetsAgreeBaselineIsClose) {
+  if (!deepsig::kernel_set_supported(deepsig::KernelSet::baseline) ||
+      !deepsig::kernel_set_supported(deepsig::KernelSet::avx512))
+    GTEST_SKIP() << "needs run-time dispatch and an AVX-512 CPU";
+  std::mt19937 rng(63);
+  for (Form f : {Form::nn, Form::tn, Form::nt}) {
+    Problem<float> p(f, 101, 97, 601, rng);
+    Matrix<float> c[3] = {p.pc, p.pc, p.pc};
+    for (int s = 0; s < 3; ++s) {
+      const deepsig_test::ScopedKernelSet cap(static_cast<deepsig::KernelSet>(s));
+      run_fast<float>(f, p.a, p.b, c[s].view().block(1, 2, 101, 97), 1.0f, 0.5f, {});
+    }
+    EXPECT_TRUE(c[1] == c[2]) << name(f);
+    expect_close(c[0], c[2], 601, 1.5, std::string("baseline vs avx512 ") + name(f));
+  }
 }
 
 }  // namespace

@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include "isa/kernel_sets.hpp"
+
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <cstdint>
 #include <numeric>
@@ -22,33 +25,33 @@ TEST(Splitmix64, ReferenceValues) {
   EXPECT_EQ(deepsig::splitmix64(s), 0x06C45D188009454Full);
 }
 
+// Outputs of the reference C code of xoshiro256** 1.0 and splitmix64 by Blackman and Vigna
+// (prng.di.unimi.it, xoshiro256starstar.c and splitmix64.c, written out as published): the
+// state is four splitmix64 outputs of the seed, as Rng does. Produced by a scratch program that
+// prints the first 8 outputs and the 1000th for seeds 0 and 42.
+constexpr std::uint64_t kRefSeed0[8] = {0x99EC5F36CB75F2B4ull, 0xBF6E1F784956452Aull, 0x1A5F849D4933E6E0ull,
+                                        0x6AA594F1262D2D2Cull, 0xBBA5AD4A1F842E59ull, 0xFFEF8375D9EBCACAull,
+                                        0x6C160DEED2F54C98ull, 0x8920AD648FC30A3Full};
+constexpr std::uint64_t kRefSeed0Nr1000 = 0x7AAC8C483A2EDD2Full;
+constexpr std::uint64_t kRefSeed42[8] = {0x15780B2E0C2EC716ull, 0x6104D9866D113A7Eull, 0xAE17533239E499A1ull,
+                                         0xECB8AD4703B360A1ull, 0xFDE6DC7FE2EC5E64ull, 0xC50DA53101795238ull,
+                                         0xB82154855A65DDB2ull, 0xD99A2743EBE60087ull};
+constexpr std::uint64_t kRefSeed42Nr1000 = 0x8DE5848C61AB8968ull;
+
 TEST(Rng, XoshiroMatchesReferenceForKnownState) {
-  // xoshiro256** reference: state from splitmix64(0) x4; compare against a straight
-  // re-implementation written independently here.
-  std::uint64_t sm = 0;
-  std::uint64_t st[4];
-  for (auto& w : st) w = deepsig::splitmix64(sm);
-  auto rotl = [](std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); };
   Rng rng(0);
-  for (int i = 0; i < 100; ++i) {
-    const std::uint64_t expected = rotl(st[1] * 5, 7) * 9;
-    const std::uint64_t t = st[1] << 17;
-    st[2] ^= st[0];
-    st[3] ^= st[1];
-    st[1] ^= st[2];
-    st[0] ^= st[3];
-    st[2] ^= t;
-    st[3] = rotl(st[3], 45);
-    EXPECT_EQ(rng(), expected);
-  }
+  for (const std::uint64_t want : kRefSeed0) EXPECT_EQ(rng(), want);
+  for (int i = 8; i < 999; ++i) (void)rng();
+  EXPECT_EQ(rng(), kRefSeed0Nr1000);
 }
 
 TEST(Rng, FixedSequenceForSeed42) {
   // Pinned so that any change to seeding or the generator (which would change every trained
   // model) is noticed.
   Rng a(42);
-  Rng b(42);
-  for (int i = 0; i < 1000; ++i) EXPECT_EQ(a(), b());
+  for (const std::uint64_t want : kRefSeed42) EXPECT_EQ(a(), want);
+  for (int i = 8; i < 999; ++i) (void)a();
+  EXPECT_EQ(a(), kRefSeed42Nr1000);
   Rng c(43);
   Rng d(42);
   int same = 0;
@@ -85,7 +88,73 @@ TEST(Rng, BelowIsUnbiased) {
   EXPECT_EQ(rng.below(1), 0u);
 }
 
-TEST(Rng, NormalMomentsAndTails) {
+// The floating-point part of normal() (and portable_log) is compiled per kernel set; these
+// tests run once per set the CPU supports.
+class RngKernels : public deepsig_test::KernelSetTest {};
+DEEPSIG_TEST_ALL_KERNEL_SETS(RngKernels);
+
+// Pinned outputs of normal() for Rng(42), per kernel set: the baseline set rounds every
+// multiply and add (the bits of a build without FMA), avx2 and avx512 contract them into fused
+// multiply-adds (the bits of a -march=x86-64-v3 build before run-time dispatch), so the first
+// values differ in their last bits. Recorded with GCC 12 and Clang 14 (same bits); the hash is
+// FNV-1a over the bit patterns of the next 100,000 values. (GCC contracts only from -O2 on, so
+// an -O0 or -O1 build of an FMA set gives the baseline bits: `contracts` says which applies.)
+TEST_P(RngKernels, NormalValuesPinnedPerKernelSet) {
+  const bool fma = deepsig::detail::random::contracts(GetParam());
+  if (GetParam() == deepsig::KernelSet::baseline) {
+    EXPECT_FALSE(fma);
+  }
+  Rng rng(42);
+  EXPECT_EQ(rng.normal(), fma ? -0x1.73d2feb0fb375p-1 : -0x1.73d2feb0fb377p-1);
+  EXPECT_EQ(rng.normal(), fma ? -0x1.b088028693f9ap-3 : -0x1.b088028693f9cp-3);
+  EXPECT_EQ(rng.normal(), 0x1.c5e21f7812a4cp-3);
+  for (int i = 0; i < 3; ++i) (void)rng.normal();
+  std::uint64_t h = 1469598103934665603ull;
+  for (int i = 0; i < 100000; ++i) {
+    const double x = rng.normal();
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, &x, sizeof bits);
+    h = (h ^ bits) * 1099511628211ull;
+  }
+  EXPECT_EQ(h, fma ? 0xa5d9d47378b07b32ull : 0x229890aa00ffad46ull);
+  EXPECT_EQ(Rng::portable_log(0.3), -0x1.34378fcbda72p+0);
+  EXPECT_EQ(rng.normal(2.0, 0.5), 0x1.dabcfaf558ec3p+0);
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+// The same expression compiled here for AVX2 + FMA: whether this compiler, at this
+// optimization level, contracts it.
+__attribute__((target("avx2,fma"))) double multiply_add_here(double a, double b, double c) { return a * b + c; }
+#endif
+
+// The FMA sets' copies must contract exactly when the compiler contracts such code (a kernel
+// region that lost its FMA target would not); the baseline copy never does.
+TEST_P(RngKernels, FmaSetsContractLikeTheCompiler) {
+  const bool contracts = deepsig::detail::random::contracts(GetParam());
+  if (GetParam() == deepsig::KernelSet::baseline) {
+    EXPECT_FALSE(contracts);
+    return;
+  }
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+  volatile double a = 1.0 + 0x1p-30, c = -(1.0 + 0x1p-29);
+  EXPECT_EQ(contracts, multiply_add_here(a, a, c) != 0.0);
+#endif
+}
+
+// LaneRng (the uniforms of Bernoulli sampling) is integer arithmetic: the same values for every
+// kernel set and compiler.
+TEST_P(RngKernels, LaneRngValuesPinned) {
+  Rng seed(42);
+  deepsig::LaneRng lanes(seed);
+  std::vector<float> u(20);
+  lanes.fill(u);
+  EXPECT_EQ(u[0], 0x1.b4ce8p-2f);
+  EXPECT_EQ(u[1], 0x1.34ea3p-3f);
+  EXPECT_EQ(u[17], 0x1.f67e22p-1f);
+  EXPECT_EQ(u[19], 0x1.77ce1p-4f);
+}
+
+TEST_P(RngKernels, NormalMomentsAndTails) {
   Rng rng(3);
   const int n = 400000;
   double s1 = 0.0, s2 = 0.0, s3 = 0.0, s4 = 0.0;
@@ -109,7 +178,7 @@ TEST(Rng, NormalMomentsAndTails) {
   EXPECT_NEAR(m / 10000, 5.0, 0.02);
 }
 
-TEST(Rng, PortableLogMatchesStdLog) {
+TEST_P(RngKernels, PortableLogMatchesStdLog) {
   for (double x : {1e-300, 1e-10, 0.001, 0.1, 0.5, 0.70710678, 0.9999, 1.0, 2.0, 10.0, 1e10}) {
     EXPECT_NEAR(Rng::portable_log(x), std::log(x), 4e-16 * std::max(1.0, std::abs(std::log(x)))) << x;
   }

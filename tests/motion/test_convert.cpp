@@ -254,14 +254,63 @@ TEST(BvhToAsf, RejectsPositionChannelsBelowTheRoot) {
                                                      DofKind::ry, DofKind::rx}, mo));
   const Skeleton bvh = build_skeleton(raw);
   const Motion m(1, bvh.dof_count(), 0.01);
+  // The message names the joint in the user's terms (no internal function name) and the
+  // error says which joint it is, so the deepsig command can point at its CHANNELS line.
   try {
     (void)bvh_to_asf(bvh, m);
-    ADD_FAILURE() << "expected skeleton_error";
-  } catch (const skeleton_error& e) {
+    ADD_FAILURE() << "expected conversion_error";
+  } catch (const conversion_error& e) {
     EXPECT_EQ(std::string(e.what()),
-              "bvh_to_asf: skeleton 'Hips': joint 'Slider' has position channels, which ASF allows only on the root");
+              "joint 'Slider' of skeleton 'Hips' has position channels, which ASF allows only on the root");
+    EXPECT_EQ(e.skeleton(), conversion_error::Side::source);
+    EXPECT_EQ(e.joint(), 1u);
+    EXPECT_EQ(e.part(), conversion_error::Part::channels);
   }
   EXPECT_THROW((void)bvh_to_asf(bvh, Motion(1, 3, 0.01)), skeleton_error);
+  try {
+    (void)bvh_to_asf(bvh, Motion(1, 3, 0.01));
+  } catch (const conversion_error& e) {
+    EXPECT_EQ(std::string(e.what()), "the motion has 3 values per frame but skeleton 'Hips' has 12 DOFs");
+    EXPECT_EQ(e.joint(), conversion_error::kNoJoint);
+  }
+}
+
+// Offsets near 1e308 are finite in the BVH but the ASF bone length (their norm) overflows:
+// the error names the joint whose offset it is, never "a value that is not finite" of an
+// internal "_offset" bone.
+TEST(BvhToAsf, OverflowingBoneLengthNamesTheJoint) {
+  RawSkeleton raw;
+  raw.name = "Hips";
+  raw.format = SourceFormat::bvh;
+  const auto mo = RotationConvention::matrix_order;
+  raw.joints.push_back(joint("Hips", -1, {}, {DofKind::tx, DofKind::ty, DofKind::tz, DofKind::rz, DofKind::ry,
+                                              DofKind::rx}, mo));
+  raw.joints.push_back(joint("Spine", 0, {0, 1, 0}, {DofKind::rz, DofKind::ry, DofKind::rx}, mo));
+  raw.joints.push_back(joint("Neck", 1, {1e308, 1e308, 1e308}, {DofKind::rz, DofKind::ry, DofKind::rx}, mo));
+  raw.joints.push_back(end_site("Neck_end", 2, {0, 1, 0}));
+  const Skeleton bvh = build_skeleton(raw);
+  try {
+    (void)bvh_to_asf(bvh, Motion(1, bvh.dof_count(), 0.01));
+    ADD_FAILURE() << "expected conversion_error";
+  } catch (const conversion_error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "the bone of joint 'Spine' of skeleton 'Hips', up to joint 'Neck', is too long: its length overflows");
+    EXPECT_EQ(e.joint(), 2u);
+    EXPECT_EQ(e.part(), conversion_error::Part::offset);
+  }
+  // A sibling far from the first child's bone end: the intermediate bone overflows.
+  raw.joints[2].offset = {1, 0, 0};
+  raw.joints.push_back(joint("Arm", 1, {-1e200, 0, 0}, {DofKind::rz, DofKind::ry, DofKind::rx}, mo));
+  raw.joints.push_back(end_site("Arm_end", 4, {0, 1, 0}));
+  const Skeleton wide = build_skeleton(raw);
+  try {
+    (void)bvh_to_asf(wide, Motion(1, wide.dof_count(), 0.01));
+    ADD_FAILURE() << "expected conversion_error";
+  } catch (const conversion_error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "joint 'Arm' of skeleton 'Hips' is too far from the end of its parent's bone: the distance overflows");
+    EXPECT_EQ(e.joint(), 4u);
+  }
 }
 
 // ---- the corpus ---------------------------------------------------------------------------
@@ -429,10 +478,58 @@ TEST(TransferMotion, ReportsWhatTheTargetCannotExpress) {
   const Skeleton other = build_skeleton(raw);
   try {
     (void)transfer_motion(full, m, other);
-    ADD_FAILURE() << "expected skeleton_error";
-  } catch (const skeleton_error& e) {
-    EXPECT_STREQ(e.what(), "transfer_motion: joint 'knee' of skeleton 'arm' has DOFs but skeleton 'arm' has no joint of that name");
+    ADD_FAILURE() << "expected conversion_error";
+  } catch (const conversion_error& e) {
+    EXPECT_STREQ(e.what(), "joint 'knee' of skeleton 'arm' has DOFs but skeleton 'arm' has no joint of that name");
+    EXPECT_EQ(e.skeleton(), conversion_error::Side::target);
+    EXPECT_EQ(e.joint(), 1u);
   }
+  // A root translation that overflows when moved to the target's root offset.
+  raw.joints[1].name = "elbow";
+  raw.joints[0].dofs = {DofKind::tx, DofKind::rx, DofKind::ry, DofKind::rz};
+  const Skeleton sliding = build_skeleton(raw);
+  Motion slide(2, sliding.dof_count(), 1.0 / 120);
+  slide(1, 0) = 1e308;
+  raw.joints[0].offset = {-1e308, 0, 0};
+  const Skeleton target = build_skeleton(raw);
+  try {
+    (void)transfer_motion(sliding, slide, target);
+    ADD_FAILURE() << "expected conversion_error";
+  } catch (const conversion_error& e) {
+    EXPECT_STREQ(e.what(), "frame 2: the position of joint 'root' of skeleton 'arm' overflows in skeleton 'arm'");
+    EXPECT_EQ(e.skeleton(), conversion_error::Side::source);
+    EXPECT_EQ(e.joint(), 0u);
+  }
+}
+
+}  // namespace
+
+namespace {
+
+// What deepsig writes, deepsig reads: a converted clip without frames (a 0-frame BVH, an ASF
+// alone) cannot become an AMC file, since parse_amc rejects one without frames; write_amc
+// refuses it instead of writing a file deepsig would not read.
+TEST(BvhToAsf, AClipWithoutFramesIsNotWrittenAsAmc) {
+  const Clip bvh = parse_bvh(
+      "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation "
+      "Xrotation\n  JOINT Spine\n  {\n    OFFSET 0 1 0\n    CHANNELS 3 Zrotation Yrotation Xrotation\n    End Site\n"
+      "    {\n      OFFSET 0 1 0\n    }\n  }\n}\nMOTION\nFrames: 0\nFrame Time: 0.01\n",
+      "empty.bvh");
+  ASSERT_EQ(bvh.motion.frames(), 0u);
+  const Clip asf = bvh_to_asf(bvh.skeleton, bvh.motion);
+  try {
+    (void)write_amc(asf.skeleton, asf.motion);
+    ADD_FAILURE() << "expected deepsig::error";
+  } catch (const error& e) {
+    EXPECT_STREQ(e.what(), "the motion has no frames, and an AMC file needs at least one (parse_amc rejects one without)");
+  }
+  const auto path = std::filesystem::path(DEEPSIG_TEST_TMP_DIR) / "convert-empty.amc";
+  std::filesystem::remove(path);
+  EXPECT_THROW(save_amc(path, asf.skeleton, asf.motion), error);
+  EXPECT_FALSE(std::filesystem::exists(path));
+  // With one frame it round-trips.
+  const Motion one(1, asf.skeleton.dof_count(), 0.01);
+  EXPECT_EQ(parse_amc(write_amc(asf.skeleton, one), "one.amc", asf.skeleton).frames(), 1u);
 }
 
 }  // namespace

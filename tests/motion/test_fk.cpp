@@ -152,6 +152,9 @@ TEST(ForwardKinematics, QuaternionOfTheWorldRotation) {
 }
 
 TEST(ForwardKinematicsDeathTest, ChecksShapes) {
+#if !(defined(DEEPSIG_ENABLE_ASSERTS) && DEEPSIG_ENABLE_ASSERTS)
+  GTEST_SKIP() << "built with DEEPSIG_ASSERT off (DEEPSIG_TEST_ASSERTS=OFF)";
+#endif
   const Skeleton s = planar_arm(RotationConvention::matrix_order);
   const std::array<double, 4> short_frame{};
   std::vector<JointTransform> out(s.joint_count());

@@ -318,6 +318,9 @@ TEST(LayoutMap, NamesTheMissingBoneOrDof) {
 }
 
 TEST(LayoutMapDeathTest, ChecksShapes) {
+#if !(defined(DEEPSIG_ENABLE_ASSERTS) && DEEPSIG_ENABLE_ASSERTS)
+  GTEST_SKIP() << "built with DEEPSIG_ASSERT off (DEEPSIG_TEST_ASSERTS=OFF)";
+#endif
   const Skeleton s = build_skeleton(cmu_like());
   const LayoutMap<CmuLayout> map(s);
   std::vector<double> frame(61);

@@ -284,4 +284,63 @@ TEST(BuildSkeleton, KeepsLimitsAndAsfBones) {
   EXPECT_EQ(s.joint(1).direction, (Vec3{0, 1, 0}));
 }
 
+// 100,000 joints (50,000 bones and their end sites): the duplicate-name check and the BVH
+// bone vectors are linear (they were quadratic: 38 s for 100,000 ASF bones). No timing
+// assertion; the test checks that the linear versions still find what the quadratic ones
+// found, at the far end of a long list.
+TEST(BuildSkeleton, ManyJointsDuplicatesAndFirstChildren) {
+  constexpr int kJoints = 50000;
+  RawSkeleton raw;
+  raw.name = "many";
+  raw.format = SourceFormat::bvh;
+  raw.joints.reserve(2 * kJoints);
+  raw.joints.push_back(joint("root", -1, {}, {DofKind::rx}, RotationConvention::matrix_order));
+  for (int i = 1; i < kJoints; ++i) {
+    // A star under the root, each joint with an end site whose name repeats a joint's name
+    // (end sites are exempt from the name check).
+    raw.joints.push_back(joint(kin_test::numbered("j", i), 0, {0, static_cast<double>(i), 0}));
+    raw.joints.push_back(end_site(kin_test::numbered("j", i + 1), static_cast<std::int32_t>(raw.joints.size() - 1),
+                                  {0, 0, 2}));
+  }
+  const Skeleton s = build_skeleton(raw);
+  EXPECT_EQ(s.joint_count(), raw.joints.size());
+  // The root's bone runs to its first child (joint 1, offset 0 1 0), not to a later one.
+  EXPECT_EQ(s.joint(0).length, 1.0);
+  EXPECT_EQ(s.joint(0).direction, (Vec3{0, 1, 0}));
+  // Each star joint's bone runs to its end site.
+  EXPECT_EQ(s.joint(raw.joints.size() - 2).length, 2.0);
+  EXPECT_EQ(s.joint(raw.joints.size() - 2).direction, (Vec3{0, 0, 1}));
+
+  // The last joint repeats the name of the first bone after the root.
+  raw.joints.push_back(joint("j1", 0, {}));
+  expect_build_error(raw, "skeleton 'many': joint 'j1' is defined twice");
+  raw.joints.pop_back();
+  // A bone called like an end site ("j2" is the first end site's name and joint 3's) is one
+  // name among the joints: joint 3 is fine, since the end site does not count.
+  EXPECT_EQ(s.joint(3).name, "j2");
+  EXPECT_FALSE(s.joint(3).end_site);
+}
+
+// A bone's vector comes from its first child by index, also when its children are not next to
+// each other in the list.
+TEST(BuildSkeleton, BoneVectorFromTheFirstChildByIndex) {
+  RawSkeleton raw;
+  raw.name = "fork";
+  raw.format = SourceFormat::unknown;
+  raw.joints.push_back(joint("root", -1, {}));
+  raw.joints.push_back(joint("a", 0, {0, 0, 0}));
+  raw.joints.push_back(joint("b", 0, {0, 0, 0}));
+  raw.joints.push_back(joint("b1", 2, {0, 0, 5}));  // b's first child
+  raw.joints.push_back(joint("a1", 1, {3, 0, 0}));  // a's first child, after b's
+  raw.joints.push_back(joint("b2", 2, {7, 0, 0}));
+  const Skeleton s = build_skeleton(raw);
+  EXPECT_EQ(s.joint(1).length, 3.0);
+  EXPECT_EQ(s.joint(1).direction, (Vec3{1, 0, 0}));
+  EXPECT_EQ(s.joint(2).length, 5.0);
+  EXPECT_EQ(s.joint(2).direction, (Vec3{0, 0, 1}));
+  EXPECT_EQ(s.joint(3).length, 0.0);  // a leaf keeps length 0
+  EXPECT_EQ(s.joint(0).length, 0.0);  // the root's first child has a zero offset
+  EXPECT_EQ(s.joint(0).direction, (Vec3{}));
+}
+
 }  // namespace

@@ -22,6 +22,14 @@
 //
 // Memory: two band-wide rows when no path is wanted; the band's cells (n x m without a band)
 // when it is. Time: one cost call per cell in the band.
+//
+// Subsequence DTW (`dtw_subsequence`, open begin and end): the short sequence (n rows) must be
+// used whole, the long one (m columns) may start and end anywhere. Row 0 is not accumulated,
+// D(0,j) = cost(0,j), and the result is min_j D(n-1, j) with the columns [begin, end] where the
+// cheapest path starts and ends in the long sequence (Mueller, "Information Retrieval for Music
+// and Motion", 2007, section 4.4). It finds "where in this long clip does the query happen".
+//
+// Lower bounds and a pruned nearest-neighbour search over frames live in align/dtw_bounds.hpp.
 #pragma once
 
 #include <algorithm>
@@ -29,8 +37,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <concepts>
 #include <optional>
+#include <ranges>
+#include <span>
 #include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -49,6 +61,12 @@ struct DtwOptions {
   /// final cost above it is also reported as +inf. Valid only for non-negative costs (then a
   /// row's minimum is a lower bound on the result), so a result <= abandon_above is exact.
   double abandon_above = std::numeric_limits<double>::infinity();
+  /// Tighter abandoning (the UCR suite's cumulative bound): when not empty, it has n entries
+  /// and remaining_rows[i] is a lower bound on what rows i+1..n-1 add to any path (for
+  /// example the suffix sums of per-row LB_Keogh terms, align/dtw_bounds.hpp). Row i is then
+  /// abandoned when its minimum plus remaining_rows[i] exceeds abandon_above. A wrong bound
+  /// (too large) gives wrong +inf results; the caller vouches for it.
+  std::span<const double> remaining_rows;
 };
 
 /// What dtw returns. `cost` is D(n-1, m-1), or +inf when abandoned (or n or m is 0).
@@ -76,6 +94,40 @@ inline DtwRowSpan dtw_row_span(std::size_t n, std::size_t m, std::optional<std::
 /// and whatever `cost` throws. Allocates as described in the header comment.
 template <class Cost>
 DtwResult dtw(std::size_t n, std::size_t m, Cost&& cost, const DtwOptions& options = {});
+
+/// DTW of two sequences of any element types under `cost(a[i], b[j]) -> double` (frames,
+/// channel vectors, signatures...): the same recurrence, band, path and abandoning as the
+/// index form above, which it calls with cost(i, j) = cost(a[i], b[j]).
+template <std::ranges::random_access_range A, std::ranges::random_access_range B, class Cost>
+  requires std::invocable<Cost&, std::ranges::range_reference_t<const A>, std::ranges::range_reference_t<const B>>
+DtwResult dtw(const A& a, const B& b, Cost&& cost, const DtwOptions& options = {});
+
+/// Options of dtw_subsequence.
+struct SubsequenceOptions {
+  /// Also return the warping path (costs n x m cells of memory instead of 2 m).
+  bool want_path = false;
+  /// Early abandoning as in DtwOptions: once every cell of a row exceeds it, the result is
+  /// +inf. Valid for non-negative costs only.
+  double abandon_above = std::numeric_limits<double>::infinity();
+};
+
+/// The best place of a short sequence inside a long one. `cost` is min_j D(n-1, j) (+inf if
+/// abandoned or empty); `begin` and `end` are the first and last columns (inclusive) of the
+/// long sequence on the cheapest path; `path` (on request) runs from (0, begin) to (n-1, end).
+struct SubsequenceMatch {
+  double cost = std::numeric_limits<double>::infinity();
+  std::size_t begin = 0;
+  std::size_t end = 0;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> path;
+};
+
+/// Subsequence DTW (see the header comment): every row of the short sequence (n) against any
+/// run of columns of the long one (m). Ties: the smallest end column; along the path the same
+/// step preference as dtw (diagonal, then (i-1, j), then (i, j-1)). cost(i, j) is called once
+/// per cell, rows in increasing order. O(n m) time; O(m) memory (O(n m) with want_path).
+/// n == 0 or m == 0: cost +inf. Throws std::length_error beyond 2^32-1 and what cost throws.
+template <class Cost>
+SubsequenceMatch dtw_subsequence(std::size_t n, std::size_t m, Cost&& cost, const SubsequenceOptions& options = {});
 
 /// DTW of two sequences of frames of `dims` floats each (a: n x dims, b: m x dims, row-major)
 /// with the Euclidean distance between frames as the cell cost, sqrt(sum_d (a_d - b_d)^2)
@@ -125,6 +177,9 @@ DtwResult dtw(std::size_t n, std::size_t m, Cost&& cost, const DtwOptions& optio
   if (n == 0 || m == 0) return result;
   constexpr std::size_t kMaxLen = std::numeric_limits<std::uint32_t>::max();
   if (n > kMaxLen || m > kMaxLen) throw std::length_error("dtw: sequences longer than 2^32-1");
+  if (!options.remaining_rows.empty() && options.remaining_rows.size() != n)
+    throw std::invalid_argument("dtw: remaining_rows has " + std::to_string(options.remaining_rows.size()) +
+                                " entries for " + std::to_string(n) + " rows");
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const double limit = options.abandon_above;
 
@@ -160,7 +215,8 @@ DtwResult dtw(std::size_t n, std::size_t m, Cost&& cost, const DtwOptions& optio
       row[j - s.lo] = v;
       row_min = (std::min)(row_min, v);
     }
-    if (row_min > limit) return result;  // every cell of this row exceeds the bound
+    // Every cell of this row (plus what the rows below must add) exceeds the bound.
+    if (row_min + (options.remaining_rows.empty() ? 0.0 : options.remaining_rows[i]) > limit) return result;
     prev = s;
     prow = row;
   }
@@ -202,6 +258,106 @@ DtwResult dtw(std::size_t n, std::size_t m, Cost&& cost, const DtwOptions& optio
   return result;
 }
 
+template <std::ranges::random_access_range A, std::ranges::random_access_range B, class Cost>
+  requires std::invocable<Cost&, std::ranges::range_reference_t<const A>, std::ranges::range_reference_t<const B>>
+DtwResult dtw(const A& a, const B& b, Cost&& cost, const DtwOptions& options) {
+  const auto first_a = std::ranges::begin(a);
+  const auto first_b = std::ranges::begin(b);
+  const auto n = static_cast<std::size_t>(std::ranges::size(a));
+  const auto m = static_cast<std::size_t>(std::ranges::size(b));
+  return dtw(
+      n, m,
+      [&](std::size_t i, std::size_t j) -> double {
+        return static_cast<double>(cost(first_a[static_cast<std::ptrdiff_t>(i)], first_b[static_cast<std::ptrdiff_t>(j)]));
+      },
+      options);
+}
+
+template <class Cost>
+SubsequenceMatch dtw_subsequence(std::size_t n, std::size_t m, Cost&& cost, const SubsequenceOptions& options) {
+  SubsequenceMatch result;
+  if (n == 0 || m == 0) return result;
+  constexpr std::size_t kMaxLen = std::numeric_limits<std::uint32_t>::max();
+  if (n > kMaxLen || m > kMaxLen) throw std::length_error("dtw_subsequence: sequences longer than 2^32-1");
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const double limit = options.abandon_above;
+  // Rows of D; with a path all n rows are kept, else two. Without a path the start column of
+  // each cell's cheapest path travels along with it (same tie rule as the backtrack).
+  std::vector<double> cells(options.want_path ? n * m : 2 * m);
+  std::vector<std::size_t> starts(options.want_path ? 0 : 2 * m);
+  for (std::size_t i = 0; i < n; ++i) {
+    double* row = cells.data() + (options.want_path ? i * m : (i % 2) * m);
+    const double* prow = i == 0 ? nullptr : cells.data() + (options.want_path ? (i - 1) * m : ((i - 1) % 2) * m);
+    std::size_t* srow = options.want_path ? nullptr : starts.data() + (i % 2) * m;
+    const std::size_t* psrow = (options.want_path || i == 0) ? nullptr : starts.data() + ((i - 1) % 2) * m;
+    double row_min = kInf;
+    for (std::size_t j = 0; j < m; ++j) {
+      double best = 0.0;
+      std::size_t start = j;
+      if (i > 0) {
+        // Preference order diagonal, up, left: a later candidate wins only if strictly cheaper.
+        best = kInf;
+        if (j > 0) {
+          best = prow[j - 1];
+          if (psrow) start = psrow[j - 1];
+        }
+        if (prow[j] < best) {
+          best = prow[j];
+          if (psrow) start = psrow[j];
+        }
+        if (j > 0 && row[j - 1] < best) {
+          best = row[j - 1];
+          if (srow) start = srow[j - 1];
+        }
+      }
+      const double v = static_cast<double>(cost(i, j)) + best;
+      row[j] = v;
+      if (srow) srow[j] = start;
+      row_min = (std::min)(row_min, v);
+    }
+    if (row_min > limit) return result;
+  }
+  const double* last = cells.data() + (options.want_path ? (n - 1) * m : ((n - 1) % 2) * m);
+  std::size_t end = 0;
+  for (std::size_t j = 1; j < m; ++j)
+    if (last[j] < last[end]) end = j;
+  if (last[end] > limit) return result;
+  result.cost = last[end];
+  result.end = end;
+  if (!options.want_path) {
+    result.begin = starts[((n - 1) % 2) * m + end];
+    return result;
+  }
+  // Backtrack with the forward pass's preference; row 0 has no predecessor (open begin).
+  std::size_t i = n - 1;
+  std::size_t j = end;
+  result.path.emplace_back(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j));
+  while (i > 0) {
+    const double* prow = cells.data() + (i - 1) * m;
+    const double* row = cells.data() + i * m;
+    double best = kInf;
+    int step = 0;  // 0 diagonal, 1 up, 2 left
+    if (j > 0) best = prow[j - 1];
+    if (prow[j] < best) {
+      best = prow[j];
+      step = 1;
+    }
+    if (j > 0 && row[j - 1] < best) step = 2;
+    if (step == 0) {
+      --i;
+      --j;
+    } else if (step == 1) {
+      --i;
+    } else {
+      --j;
+    }
+    result.path.emplace_back(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j));
+  }
+  result.begin = j;
+  std::reverse(result.path.begin(), result.path.end());
+  return result;
+}
+
 namespace detail {
 /// acc[k] += (a - b[k])^2 for k < w. Non-aliasing pointers as parameters, so the loop
 /// vectorizes without a run-time overlap check (GCC -O3, Clang -O2).
@@ -214,14 +370,13 @@ inline void dtw_add_squares(float* DEEPSIG_DTW_RESTRICT acc, const float* DEEPSI
 }
 }  // namespace detail
 
-inline DtwResult dtw_frames(const float* a, std::size_t n, const float* b, std::size_t m, std::size_t dims,
-                            const DtwOptions& options) {
+namespace detail {
+/// dtw_frames with b already transposed (bt: dims x m) and a reusable row buffer (m floats):
+/// the form a search over many candidates uses to pay the transpose once per candidate.
+inline DtwResult dtw_frames_transposed(const float* a, std::size_t n, const float* bt, std::size_t m, std::size_t dims,
+                                       const DtwOptions& options, std::vector<float>& row) {
   if (n == 0 || m == 0) return {};
-  // b transposed to dims x m, so one band row's costs are `dims` passes over contiguous floats.
-  std::vector<float> bt(dims * m);
-  for (std::size_t j = 0; j < m; ++j)
-    for (std::size_t d = 0; d < dims; ++d) bt[d * m + j] = b[j * dims + d];
-  std::vector<float> row(m, 0.0f);
+  row.assign(m, 0.0f);
   std::size_t cached = static_cast<std::size_t>(-1);
   auto cost = [&](std::size_t i, std::size_t j) -> double {
     if (i != cached) {
@@ -229,12 +384,29 @@ inline DtwResult dtw_frames(const float* a, std::size_t n, const float* b, std::
       float* acc = row.data() + s.lo;
       const std::size_t w = s.hi - s.lo + 1;
       for (std::size_t k = 0; k < w; ++k) acc[k] = 0.0f;
-      for (std::size_t d = 0; d < dims; ++d) detail::dtw_add_squares(acc, bt.data() + d * m + s.lo, a[i * dims + d], w);
+      for (std::size_t d = 0; d < dims; ++d) dtw_add_squares(acc, bt + d * m + s.lo, a[i * dims + d], w);
       cached = i;
     }
     return std::sqrt(static_cast<double>(row[j]));
   };
   return dtw(n, m, cost, options);
+}
+
+/// b (m x dims) transposed to dims x m.
+inline void dtw_transpose_frames(const float* b, std::size_t m, std::size_t dims, std::vector<float>& bt) {
+  bt.resize(dims * m);
+  for (std::size_t j = 0; j < m; ++j)
+    for (std::size_t d = 0; d < dims; ++d) bt[d * m + j] = b[j * dims + d];
+}
+}  // namespace detail
+
+inline DtwResult dtw_frames(const float* a, std::size_t n, const float* b, std::size_t m, std::size_t dims,
+                            const DtwOptions& options) {
+  if (n == 0 || m == 0) return {};
+  // b transposed to dims x m, so one band row's costs are `dims` passes over contiguous floats.
+  std::vector<float> bt, row;
+  detail::dtw_transpose_frames(b, m, dims, bt);
+  return detail::dtw_frames_transposed(a, n, bt.data(), m, dims, options, row);
 }
 
 #undef DEEPSIG_DTW_RESTRICT

@@ -75,7 +75,8 @@ struct FeatureSpec {
   friend bool operator==(const FeatureSpec&, const FeatureSpec&) = default;
 };
 
-/// Values per frame of channel c: its DOF count (angles) or 3 per joint (positions).
+/// Values per frame of channel c: its DOF count (angles) or 3 per joint (positions). Throws
+/// shape_error if the layout has no channel c.
 [[nodiscard]] std::size_t channel_width(const LayoutSpec& layout, FeatureKind kind, std::size_t c);
 /// Values of channel c's unfolded vector: frames * channel_width.
 [[nodiscard]] std::size_t channel_input_size(const LayoutSpec& layout, const FeatureSpec& spec, std::size_t c);
@@ -135,9 +136,12 @@ class FeatureExtractor {
 
   /// Writes the features of frames `range` of `m` into out[c] (input_size(c) floats each).
   /// Throws deepsig::error if the range is empty or outside the motion, if m does not have the
-  /// skeleton's DOF count, or if a value is not finite. Allocates only on first use.
+  /// skeleton's DOF count, or if a value is not finite, and shape_error (before writing
+  /// anything) if out does not hold channels() spans of input_size(c) floats. Allocates only
+  /// on first use.
   void extract(const Motion& m, FrameRange range, std::span<const std::span<float>> out);
-  /// Appends the features of every range to `set` (whose widths must be input_sizes()).
+  /// Appends the features of every range to `set` (whose widths must be input_sizes(), else
+  /// shape_error).
   void extract_all(const Motion& m, std::span<const FrameRange> ranges, FeatureSet& set);
 
  private:

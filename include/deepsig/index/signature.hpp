@@ -225,13 +225,21 @@ class Signature {
   }
 
   /// A 64-bit hash of the bits (for hash tables keyed by signature, paper section 4.1).
+  /// Each word goes through the splitmix64 finalizer (a bijection with full avalanche) before
+  /// it is chained in, so no two words' bits can cancel (the boost-style combine this replaced
+  /// gave the one-bit signatures of bits 62 and 124 the same hash).
   [[nodiscard]] constexpr std::uint64_t hash() const noexcept {
-    std::uint64_t h = 0x9E3779B97F4A7C15ull;
-    for (const std::uint64_t w : words_) {
-      h ^= w + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
-      h *= 0xBF58476D1CE4E5B9ull;
-    }
-    return h ^ (h >> 31);
+    auto mix = [](std::uint64_t z) {
+      z ^= z >> 30;
+      z *= 0xBF58476D1CE4E5B9ull;
+      z ^= z >> 27;
+      z *= 0x94D049BB133111EBull;
+      return z ^ (z >> 31);
+    };
+    std::uint64_t h = mix(0x9E3779B97F4A7C15ull ^ kBits);
+    std::uint64_t i = 0;
+    for (const std::uint64_t w : words_) h = mix(h ^ mix(w + ++i * 0x9E3779B97F4A7C15ull));
+    return h;
   }
 
  private:

@@ -48,10 +48,14 @@ inline constexpr double kAmcDefaultFrameTime = 1.0 / 120.0;
 /// is matched by the name `root`, the other joints by their names. `file` is used only in
 /// error messages.
 /// Throws parse_error (`file:line:col: error: ...`) for: an empty file or one without frames,
-/// a value line before the first frame number, a frame number that is not the previous plus
-/// one or is larger than 2^32-1, an unknown bone, a bone listed twice in a frame, a bone
+/// a UTF-16 or UTF-32 file (a UTF-8 byte order mark is skipped), a value line before the
+/// first frame number, a negative frame number, a frame number that is not the previous plus
+/// one or is larger than 2^32-1, more frames than `frame_time` can time (a duration that is
+/// not finite), an unknown bone, a bone listed twice in a frame, a bone
 /// missing from a frame (reported at the next frame line or the end of the file), a line with
 /// too few or too many values for its bone, a value that is not a finite number.
+/// Throws deepsig::error (`file: error: ...`) when `frame_time` is not positive and finite or
+/// its frame rate 1 / frame_time is not finite (4e-320), in every build.
 /// O(size of text); allocates the Motion (reserved once) and small per-skeleton tables.
 Motion parse_amc(std::string_view text, const std::string& file, const Skeleton& skeleton,
                  double frame_time = kAmcDefaultFrameTime);
@@ -66,7 +70,8 @@ Motion read_amc(const std::filesystem::path& path, const Skeleton& skeleton,
 /// joints without DOFs are not written). Values use the shortest form that reads back to the
 /// same double, so parse_amc(write_amc(s, m), ..., s) reproduces `m` exactly.
 /// Throws skeleton_error if motion.dofs() != skeleton.dof_count() or a joint name cannot be
-/// written as an AMC token (see write_asf).
+/// written as an AMC token (see write_asf); error if the motion has no frames (parse_amc
+/// rejects an AMC file without frames, so none is written) or a value is not finite.
 std::string write_amc(const Skeleton& skeleton, const Motion& motion);
 
 /// write_amc, then write_file_atomic. Throws skeleton_error as write_amc, io_error on failure

@@ -51,7 +51,10 @@ DEEPSIG_BEGIN_NAMESPACE
 /// :bonedata section, a `begin` without `end`, a missing bone `name`/`direction`/`length`, a
 /// value that is not a finite number, an unknown DOF name or field, a limits count different
 /// from the DOF count, an unknown or repeated bone, a bone with two parents, a bone not
-/// attached to the root, a cycle in :hierarchy.
+/// attached to the root, a cycle in :hierarchy, a bone whose direction * length is not finite
+/// (reported at its `length`), more than kMaxFileJoints bones (reported at the first `begin`
+/// too many), a UTF-16 or UTF-32 file ("UTF-16 is not supported (convert the file to UTF-8)";
+/// a UTF-8 byte order mark is skipped, see text_start in io/text.hpp).
 /// O(size of text + bones); allocates the skeleton and small per-bone tables.
 Skeleton parse_asf(std::string_view text, const std::string& file);
 

@@ -46,7 +46,10 @@
 // or repeated channel names; a missing `{`, `}`, OFFSET or CHANNELS; a second ROOT (files
 // with several skeletons are not supported); a missing MOTION section; a frame count the
 // remaining bytes cannot hold (checked before anything is allocated); a frame time that is
-// not positive and finite; motion values that are not numbers, NaN, infinite or out of
+// not positive and finite, or that makes the frame rate (1 / frame time, infinite for
+// `4e-320`) or the duration (frames x frame time, infinite for 3 frames of `1e308`) infinite;
+// a UTF-16 or UTF-32 file ("UTF-16 is not supported (convert the file to UTF-8)", see
+// text_start in io/text.hpp); motion values that are not numbers, NaN, infinite or out of
 // range; fewer or more values than `Frames` x channels; joint names defined twice; more than
 // kBvhMaxJoints joints.
 #pragma once
@@ -63,10 +66,9 @@
 
 DEEPSIG_BEGIN_NAMESPACE
 
-/// Most joints (End Sites included) a BVH file may declare. Real skeletons have tens to a
-/// few hundred; the cap bounds the work an adversarial file can cause (skeleton validation
-/// is quadratic in the joint count).
-inline constexpr std::size_t kBvhMaxJoints = 10000;
+/// Most joints (End Sites included) a BVH file may declare: kMaxFileJoints, the cap every
+/// skeleton reader applies (see motion/skeleton.hpp).
+inline constexpr std::size_t kBvhMaxJoints = kMaxFileJoints;
 
 /// Parses a whole BVH file held in `text`; `file` is used only in error messages.
 /// Throws parse_error (see the list above) for malformed input; never reads outside `text`.

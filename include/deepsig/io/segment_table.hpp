@@ -77,7 +77,9 @@ struct SegmentRow {
 /// or duplicate column name, a missing file column (the message lists the header's columns),
 /// only one of the start/end columns, a row with the wrong number of fields, an empty file
 /// name, a frame that is not a decimal integer, is 0 or negative or larger than 2^32-1, or a
-/// start frame after the end frame. O(size of text); allocates the rows.
+/// start frame after the end frame, a UTF-16 or UTF-32 table ("UTF-16 is not supported
+/// (convert the file to UTF-8)", see text_start in io/text.hpp). O(size of text); allocates
+/// the rows.
 inline std::vector<SegmentRow> parse_segment_table(std::string_view text, const std::string& file,
                                                    const std::filesystem::path& base_dir,
                                                    const SegmentTableOptions& options = {});

@@ -217,6 +217,30 @@ class TextCursor {
   std::string file_;
 };
 
+/// Where a text file's content starts: after a UTF-8 byte order mark (EF BB BF), else at 0.
+/// Every text reader (BVH, ASF, AMC, segment tables) calls this first, so all of them accept
+/// the mark. Column numbers in messages still count the mark's three bytes.
+/// Throws parse_error at 1:1, "UTF-16 is not supported (convert the file to UTF-8)" (or
+/// UTF-32), for a UTF-16 or UTF-32 byte order mark (FF FE, FE FF, FF FE 00 00, 00 00 FE FF),
+/// and when the first or second byte is NUL (UTF-16 without a mark: its first character, if
+/// it is below U+0100 as every character of a mocap header is, has a NUL byte before or after
+/// it). A NUL further on is left to the reader, which reports it where it stands as a byte
+/// that does not belong there (binary junk is not called UTF-16).
+inline std::size_t text_start(std::string_view text, const std::string& file) {
+  auto starts = [&](std::string_view prefix) { return text.substr(0, prefix.size()) == prefix; };
+  using namespace std::string_view_literals;
+  if (starts("\xEF\xBB\xBF"sv)) return 3;
+  if (starts("\xFF\xFE\0\0"sv) || starts("\0\0\xFE\xFF"sv)) {
+    throw parse_error(file, 1, 1, "UTF-32 is not supported (convert the file to UTF-8)");
+  }
+  const bool utf16_mark = starts("\xFF\xFE"sv) || starts("\xFE\xFF"sv);
+  const bool utf16_nul = text.size() >= 2 && (text[0] == '\0' || text[1] == '\0');
+  if (utf16_mark || utf16_nul) {
+    throw parse_error(file, 1, 1, "UTF-16 is not supported (convert the file to UTF-8)");
+  }
+  return 0;
+}
+
 /// ASCII case-insensitive comparison (keywords in BVH and ASF are matched this way).
 constexpr bool iequals(std::string_view a, std::string_view b) noexcept {
   if (a.size() != b.size()) return false;

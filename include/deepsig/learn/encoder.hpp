@@ -98,18 +98,24 @@ class MultiChannelEncoder {
   /// number of segments, there are no segments, or training diverges (the message names the
   /// channel and layer). The progress callback may be called from several threads when
   /// options.threads > 1, but never concurrently (calls are serialized); returning false stops
-  /// every channel at the end of its current epoch. Allocates a standardized copy of each channel.
+  /// every channel at the end of its current epoch. Transactional: every channel is trained in
+  /// a copy, and the encoder (parameters, options(), trained()) changes only when all of them
+  /// finished; when the callback stops training (report.stopped) or training throws, the
+  /// encoder is left exactly as it was. Allocates a standardized copy of each channel and a
+  /// copy of the parameters.
   EncoderTrainReport train(const ChannelInputs& data, const EncoderTrainOptions& options,
                            const ProgressCallback& progress = {});
 
-  /// Signatures of many segments: out[r] for row r of every channel view. Shapes asserted
-  /// (inputs[c] is n x input_size(c), out.size() == n). Works in chunks of kEncodeChunk rows with
-  /// buffers allocated once per call; no random numbers (see stack.hpp on determinism).
+  /// Signatures of many segments: out[r] for row r of every channel view. Shapes are checked in
+  /// every build (inputs[c] must be n x input_size(c) with n = out.size(), else shape_error,
+  /// before anything is written). Works in chunks of kEncodeChunk rows with buffers allocated
+  /// once per call; no random numbers (see stack.hpp on determinism).
   void encode(const ChannelInputs& inputs, std::span<SignatureType> out) const;
   /// The same with caller-owned buffers: no allocation once `work` has been used for this
   /// encoder type.
   void encode(const ChannelInputs& inputs, std::span<SignatureType> out, EncoderWorkspace& work) const;
-  /// The signature of one segment (one span per channel, input_size(c) values each).
+  /// The signature of one segment (one span per channel, input_size(c) values each, else
+  /// shape_error).
   [[nodiscard]] SignatureType encode_one(const std::array<std::span<const float>, kChannels>& segment) const;
   [[nodiscard]] SignatureType encode_one(const std::array<std::span<const float>, kChannels>& segment,
                                          EncoderWorkspace& work) const;
@@ -121,17 +127,31 @@ class MultiChannelEncoder {
   /// The options of the last train() (or of the loaded model).
   [[nodiscard]] const EncoderTrainOptions& options() const noexcept { return options_; }
   void set_options(const EncoderTrainOptions& o) { options_ = o; }
+  /// True once train() completed, or for a loaded model that was trained (version-1 files,
+  /// which do not say, count as trained).
+  [[nodiscard]] bool trained() const noexcept { return trained_; }
+  void set_trained(bool t) noexcept { trained_ = t; }
+  /// The model file format version serialize_model() writes for this encoder: the current one
+  /// (kModelFormatVersion3, learn/model_io.hpp) unless the encoder was loaded from an older file,
+  /// whose version it keeps so that a loaded file re-serializes to the same bytes.
+  [[nodiscard]] std::uint32_t format_version() const noexcept { return format_version_; }
+  void set_format_version(std::uint32_t v) noexcept { format_version_ = v; }
 
   /// Rows encoded per chunk in encode(): large enough for efficient GEMMs, small enough that
   /// the buffers stay in L2 (256 x (750 + 200 + 128 + 64 + 32) floats = 1.2 MB for the torso).
   static constexpr std::size_t kEncodeChunk = 256;
 
-  friend bool operator==(const MultiChannelEncoder&, const MultiChannelEncoder&) = default;
+  /// Same parameters and options (trained() and format_version() are not compared).
+  friend bool operator==(const MultiChannelEncoder& a, const MultiChannelEncoder& b) {
+    return a.standardizers_ == b.standardizers_ && a.stacks_ == b.stacks_ && a.options_ == b.options_;
+  }
 
  private:
   std::array<Standardizer, kChannels> standardizers_;
   std::array<Stack, kChannels> stacks_;
   EncoderTrainOptions options_;
+  bool trained_ = false;
+  std::uint32_t format_version_ = 3;  // kModelFormatVersion3 (learn/model_io.hpp)
 };
 
 /// The paper's encoder: the CMU layout's five channels, 50 frames, layers 200-128-64-32,

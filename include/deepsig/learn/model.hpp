@@ -17,8 +17,16 @@
 // on, so encoding one segment at a time costs no repacking.
 //
 // Model files, version 2 (version 1 files hold MultiChannelEncoder models without a layout
-// description; learn/model_io.hpp reads them). All fields little-endian, fixed width:
-//   bytes 8 "DSIGMODL", u32 version (2), u64 file size, u32 CRC-32 of every later byte, u32 flags (0)
+// description; learn/model_io.hpp reads them). Version 3 has exactly the fields of version 2:
+// it is the version MultiChannelEncoder writes (learn/model_io.hpp), from its compile-time
+// layout with angles features, so that its files record which DOFs they were trained on. Both
+// versions load here; a Model keeps the version it was loaded from and re-serializes to the same
+// bytes, and a new Model writes version 2 (so that the fingerprints databases record stay
+// valid). The fields identify the inputs completely: per channel the DOFs by bone name and kind
+// in feature order (a reordered list is a different model), the joints of positions features,
+// the feature kind and the frames per segment; model_fingerprint covers all of them. All fields
+// little-endian, fixed width:
+//   bytes 8 "DSIGMODL", u32 version (2 or 3), u64 file size, u32 CRC-32 of every later byte, u32 flags (0)
 //   layout   string name; u32 C; per channel: string name, u32 D, D x (string bone, u8 kind
 //            0..5 = tx ty tz rx ry rz), D x f32 velocity weight, u32 J, J x string joint
 //   features u8 kind (1 angles, 2 positions), u32 frames
@@ -93,14 +101,17 @@ class Model {
   /// Fits each channel's standardizer and trains its stack, as MultiChannelEncoder::train
   /// (same seeds per channel, same determinism, same callback contract), then, when
   /// options.finetune.epochs > 0, fine-tunes each stack as an autoencoder (learn/finetune.hpp;
-  /// its epochs reach the callback as layer layers().size()). On an exception the model is
-  /// unchanged; when the callback stops training, the layers trained so far are kept and
-  /// report.stopped is set (trained() stays false).
+  /// its epochs reach the callback as layer layers().size()). Transactional: training runs on
+  /// copies that replace the model's parameters, options() and trained() only when every
+  /// channel finished pre-training and fine-tuning. When the callback stops training
+  /// (report.stopped) or training throws, the model is left exactly as it was (its file bytes
+  /// do not change).
   EncoderTrainReport train(std::span<const MatrixView<const float>> data, const EncoderTrainOptions& options,
                            const ProgressCallback& progress = {});
 
-  /// Signatures of n segments: inputs[c] is n x input_size(c) (throws deepsig::error on any
-  /// shape mismatch, in every build), out has n * words_per_signature() words. Deterministic,
+  /// Signatures of n segments: inputs[c] is n x input_size(c) (throws shape_error, a
+  /// deepsig::error, on any shape mismatch, in every build, before anything is written), out has
+  /// n * words_per_signature() words. Deterministic,
   /// no random numbers; uses `work`'s buffers (no allocation once they are sized).
   void encode(std::span<const MatrixView<const float>> inputs, std::span<std::uint32_t> out, ModelWorkspace& work) const;
   void encode(std::span<const MatrixView<const float>> inputs, std::span<std::uint32_t> out) const;
@@ -109,6 +120,11 @@ class Model {
   void set_channel(std::size_t c, Standardizer st, RbmStack stack);
   void set_options(const EncoderTrainOptions& o) { options_ = o; }
   void set_trained(bool t) noexcept { trained_ = t; }
+  /// The file format version serialize_model writes: 2, or the version it was loaded from (2 or
+  /// 3). Not compared by ==.
+  [[nodiscard]] std::uint32_t format_version() const noexcept { return format_version_; }
+  /// 2 or 3 (deepsig::error otherwise).
+  void set_format_version(std::uint32_t v);
 
   /// Same layout, features, layers, options and parameters.
   friend bool operator==(const Model& a, const Model& b) {
@@ -129,6 +145,7 @@ class Model {
   std::vector<RbmStack> stacks_;
   EncoderTrainOptions options_;
   bool trained_ = false;
+  std::uint32_t format_version_ = 2;
   // packed_[c][l]: W of layer l of channel c, packed for gemm_nn (kept in step with stacks_).
   std::vector<std::vector<PackedMatrix<float>>> packed_;
 };
@@ -139,15 +156,16 @@ template <SkeletonLayout L>
   return Model(make_layout_spec<L>(), features, std::move(layers));
 }
 
-/// The file bytes of `m` (format version 2). Allocates the whole file.
+/// The file bytes of `m` (format version m.format_version(): 2 unless loaded from a version-3
+/// file). Allocates the whole file.
 [[nodiscard]] std::string serialize_model(const Model& m);
-/// Parses model bytes of format version 2. `file` names the source in messages. Throws
-/// format_error for anything but a complete, intact, consistent version-2 model; a version-1
+/// Parses model bytes of format version 2 or 3. `file` names the source in messages. Throws
+/// format_error for anything but a complete, intact, consistent version-2/3 model; a version-1
 /// file gets a message saying it lacks a layout description.
 [[nodiscard]] Model parse_model_bytes(std::string_view bytes, const std::string& file = "<memory>");
 /// Writes `m` atomically (temporary file, flush, rename). Throws io_error.
 void save_model(const Model& m, const std::filesystem::path& path);
-/// Reads a version-2 model file. Throws io_error or format_error.
+/// Reads a version-2 or version-3 model file. Throws io_error or format_error.
 [[nodiscard]] Model read_model(const std::filesystem::path& path);
 /// The CRC-32 a model file of `m` carries in its header: identifies the model (databases
 /// record it so that a query with another model is refused).

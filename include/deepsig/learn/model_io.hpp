@@ -1,10 +1,30 @@
-// deepsig: saving and loading trained encoders (model files, format version 1).
+// deepsig: saving and loading trained encoders (model files, format versions 3 and 1).
 //
-// A model file holds everything needed to encode segments again, exactly: the compile-time shape
-// of the encoder (so loading into another configuration fails with a message instead of producing
-// garbage), the training settings and seed (so the model can be reproduced), the standardization
-// statistics and every layer's parameters. Layout, all fields little-endian with fixed widths
-// (io/binary.hpp; never size_t, int or bool raw):
+// A model file holds everything needed to encode segments again, exactly: what the inputs are
+// (so loading into another configuration fails with a message instead of producing garbage),
+// the training settings and seed (so the model can be reproduced), the standardization
+// statistics and every layer's parameters.
+//
+// serialize_model / save_model write format version 3: the fields of version 2 documented in
+// learn/model.hpp (the run-time Model's format), filled from the encoder's compile-time types:
+// the layout as make_layout_spec<Layout>() (name; per channel its name, its DOFs by bone name and
+// kind in feature order, velocity weights, joints), the features as angles x Frames (the only
+// kind whose width is the channel's DOF count), the layer sizes, the options, trained(), the
+// parameters. parse_model / load_model read versions 3 and 2 (a Model file of angles features
+// and this layout loads into the encoder) and refuse a file whose layout, DOF list, feature kind,
+// frames or layer sizes differ from the encoder's, naming both sides: for a reordered DOF list,
+// "model.dsm: error: channel 'left_arm': the model's DOFs are lhumerus.rx lhumerus.ry ...,
+// this encoder's layout 'cmu62' has lhumerus.ry lhumerus.rx ... (DOF 1 differs)". A version-2 or
+// version-3 file is also a Model file: deepsig::read_model (and the `deepsig` command) load it.
+//
+// Version 1, the older encoder format, stored the layout's name and the channels' DOF counts but
+// not which DOFs, nor the feature kind. It is still read: for a version-1 file the layout name,
+// the channel count and each channel's DOF count, the frames, the layer sizes and the bits are
+// checked, but a layout whose channels list other DOFs (or the same DOFs in another order) with
+// the same counts is NOT detected. An encoder loaded from a version-1 file keeps
+// format_version() 1 and re-serializes to the same version-1 bytes; call
+// set_format_version(kModelFormatVersion3) before saving to upgrade the file. Version-1 layout,
+// all fields little-endian with fixed widths (io/binary.hpp; never size_t, int or bool raw):
 //
 //   bytes   8   magic "DSIGMODL"
 //   u32         format version (1)
@@ -55,7 +75,11 @@
 DEEPSIG_BEGIN_NAMESPACE
 
 inline constexpr std::string_view kModelMagic = "DSIGMODL";
+/// The first model format: MultiChannelEncoder files without a layout description (read only
+/// for compatibility; see the header comment).
 inline constexpr std::uint32_t kModelFormatVersion = 1;
+/// The format MultiChannelEncoder files are written in: version 2's fields (learn/model.hpp).
+inline constexpr std::uint32_t kModelFormatVersion3 = 3;
 
 namespace detail {
 template <class T>
@@ -68,14 +92,17 @@ struct IsMultiChannelEncoder<MultiChannelEncoder<L, F, Ls>> : std::true_type {};
 template <class E>
 concept ModelEncoder = detail::IsMultiChannelEncoder<E>::value;
 
-/// The model file bytes of `encoder` (see the header comment). Allocates the whole file.
+/// The model file bytes of `encoder` in its format_version() (3 unless it was loaded from an
+/// older file; see the header comment). Allocates the whole file.
 template <ModelEncoder E>
 [[nodiscard]] std::string serialize_model(const E& encoder);
 
-/// Parses model bytes into an encoder of type E. `file` names the source in messages.
-/// Throws format_error for anything but a complete, intact version-1 model of exactly E's shape,
-/// e.g. "model.dsm: error: model has layers 200-128-64-32 for layout 'cmu62' (7,7,4,4,15 DOFs x
-/// 50 frames), this encoder expects 100-32 for layout 'cmu62' (7,7,4,4,15 DOFs x 50 frames)".
+/// Parses model bytes (format version 1, 2 or 3) into an encoder of type E. `file` names the
+/// source in messages. Throws format_error for anything but a complete, intact model of exactly
+/// E's shape and inputs, e.g. "model.dsm: error: model has layers 200-128-64-32 for layout
+/// 'cmu62' (7,7,4,4,15 DOFs x 50 frames), this encoder expects 100-32 for layout 'cmu62'
+/// (7,7,4,4,15 DOFs x 50 frames)", or for a version-2/3 file whose DOF list differs, a message
+/// naming both DOF lists (see the header comment).
 template <ModelEncoder E>
 [[nodiscard]] E parse_model(std::string_view bytes, const std::string& file = "<memory>");
 
@@ -95,3 +122,6 @@ template <ModelEncoder E>
 DEEPSIG_END_NAMESPACE
 
 #include "deepsig/learn/detail/model_io_impl.hpp"
+// Versions 2 and 3 are parsed by the run-time Model's reader (learn/model.hpp), which defines
+// the two functions model_io_impl.hpp declares for them.
+#include "deepsig/learn/model.hpp"

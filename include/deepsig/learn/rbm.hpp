@@ -22,8 +22,10 @@
 // The hot loop allocates nothing: all batch buffers live in an RbmWorkspace sized once.
 //
 // Determinism: the result depends only on the initial parameters, the data, the options and the
-// Rng state. It does not depend on `threads` (the GEMMs are thread-count invariant bit for bit,
-// everything else runs on the calling thread).
+// Rng state and the kernel set (math/cpu.hpp; chosen once per train() call). It does not depend
+// on `threads` (the GEMMs are thread-count invariant bit for bit, everything else runs on the
+// calling thread). Models trained under different kernel sets may differ in the last bits
+// (baseline vs the FMA sets avx2 and avx512, which agree with each other).
 #pragma once
 
 #include <cmath>
@@ -59,7 +61,9 @@ struct RbmTrainOptions {
   float weight_decay = 0.0002f;     ///< L2 penalty on weights (not biases)
   std::uint32_t cd_k = 1;           ///< Gibbs steps per gradient estimate (CD-k)
   float init_stddev = 0.01f;        ///< weights start as N(0, init_stddev^2), biases at 0
-  unsigned threads = 1;             ///< GEMM worker threads; results do not depend on it
+  /// GEMM threads (the caller included); results do not depend on it. With > 1, train()
+  /// starts that many - 1 GemmWorkers once and reuses them for every product of the run.
+  unsigned threads = 1;
   /// Compute the exact log-likelihood after every epoch (binary visible units and
   /// min(visible, hidden) <= kMaxExactUnits only; otherwise ignored). Costs 2^min(v,h) work.
   bool monitor_log_likelihood = false;
@@ -151,8 +155,8 @@ class Rbm {
   /// Weights ~ N(0, stddev^2) drawn row by row from `rng`, biases 0.
   void initialize(Rng& rng, float stddev);
 
-  /// out = P(h = 1 | v) = sigmoid(v W + b) for every row of v. v: n x visible, out: n x hidden
-  /// (asserted). No allocation.
+  /// out = P(h = 1 | v) = sigmoid(v W + b) for every row of v. v: n x visible, out: n x hidden;
+  /// other shapes throw shape_error in every build. No allocation.
   void hidden_probabilities(MatrixView<const float> v, MatrixView<float> out, unsigned threads = 1) const;
   /// The same with W already packed (`w` must be PackedMatrix::pack(weights()) of the current
   /// weights): same bits, no packing per call. For encoding one segment at a time.
@@ -184,7 +188,7 @@ class Rbm {
   double cd_gradient(MatrixView<const float> batch, std::uint32_t k, Rng& rng, RbmWorkspace& work,
                      RbmGradient& grad, unsigned threads = 1) const;
 
-  /// Trains on `data` (rows x visible, asserted) from the current parameters (call initialize()
+  /// Trains on `data` (rows x visible) from the current parameters (call initialize()
   /// first for a fresh model). Shuffles the row order every epoch with `rng`. Returns the
   /// statistics of every completed epoch. Throws training_error if the data is empty or has the
   /// wrong width, or if training diverges (a non-finite value, or max |w| > divergence_bound),

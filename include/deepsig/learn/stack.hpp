@@ -121,22 +121,28 @@ class RbmStack {
   }
 
   /// Greedy layer-wise training on `data` (rows x input_size(), already standardized).
-  /// Every layer is initialized from `rng` before it is trained. If the callback returns false
-  /// the current layer stops and the layers above stay untrained (report.stopped is true).
-  /// `channel` and `name` label the epochs and error messages. Throws training_error (shape,
-  /// divergence: "channel 'torso' layer 2 (bernoulli 128-64) diverged in epoch 7: ...").
-  /// Allocates each layer's output for all rows (rows x hidden floats).
+  /// Every layer is initialized from `rng` before it is trained. Transactional: the layers are
+  /// trained in a copy of the stack that replaces it only when every layer finished. If the
+  /// callback returns false (report.stopped is true) or training throws, the stack is left
+  /// exactly as it was (never new lower layers under old upper ones); `rng` has advanced either
+  /// way. `channel` and `name` label the epochs and error messages. Throws training_error
+  /// (shape, divergence: "channel 'torso' layer 2 (bernoulli 128-64) diverged in epoch 7: ...").
+  /// Allocates the copy and each layer's output for all rows (rows x hidden floats).
   StackTrainReport train(MatrixView<const float> data, const StackTrainOptions& options, Rng& rng,
                          std::size_t channel = 0, std::string_view name = "stack",
                          const ProgressCallback& progress = {});
 
-  /// out = top-layer probabilities of every input row (input: n x input_size(), out: n x top_size()),
-  /// mean-field through the layers. Uses `work` (resized on first use, then reused).
+  /// out = top-layer probabilities of every input row (input: n x input_size(), out: n x top_size();
+  /// shape_error otherwise), mean-field through the layers. Uses `work` (resized on first use,
+  /// then reused).
   void top_probabilities(MatrixView<const float> input, MatrixView<float> out, StackWorkspace& work) const;
 
   friend bool operator==(const RbmStack&, const RbmStack&) = default;
 
  private:
+  StackTrainReport train_in_place(MatrixView<const float> data, const StackTrainOptions& options, Rng& rng,
+                                  std::size_t channel, std::string_view name, const ProgressCallback& progress);
+
   GaussianRbm bottom_;
   std::vector<BernoulliRbm> upper_;
 };
@@ -171,6 +177,15 @@ inline StackTrainReport RbmStack::train(MatrixView<const float> data, const Stac
     throw training_error(std::string(name) + ": training data has " + std::to_string(data.cols()) +
                          " columns, the stack expects " + std::to_string(input_size()));
   }
+  RbmStack next = *this;
+  StackTrainReport report = next.train_in_place(data, options, rng, channel, name, progress);
+  if (!report.stopped) *this = std::move(next);
+  return report;
+}
+
+inline StackTrainReport RbmStack::train_in_place(MatrixView<const float> data, const StackTrainOptions& options,
+                                                 Rng& rng, std::size_t channel, std::string_view name,
+                                                 const ProgressCallback& progress) {
   StackTrainReport report;
   auto wrapped = [&](const EpochStats& s) {
     report.epochs.push_back(s);
@@ -210,7 +225,12 @@ inline StackTrainReport RbmStack::train(MatrixView<const float> data, const Stac
 
 inline void RbmStack::top_probabilities(MatrixView<const float> input, MatrixView<float> out,
                                         StackWorkspace& work) const {
-  DEEPSIG_ASSERT(input.cols() == input_size() && out.cols() == top_size() && out.rows() == input.rows());
+  if (input.cols() != input_size() || out.cols() != top_size() || out.rows() != input.rows()) {
+    throw shape_error("RbmStack::top_probabilities: input " + std::to_string(input.rows()) + " x " +
+                      std::to_string(input.cols()) + " and output " + std::to_string(out.rows()) + " x " +
+                      std::to_string(out.cols()) + ", expected n x " + std::to_string(input_size()) + " and n x " +
+                      std::to_string(top_size()));
+  }
   const std::size_t n = input.rows();
   const std::size_t layers = layer_count();
   if (layers == 1) {

@@ -38,12 +38,13 @@ class Standardizer {
   /// infinite, or if data has no rows. O(rows * cols); allocates the two statistic vectors.
   void fit(MatrixView<const float> data);
 
-  /// In place: x = (x - mean) / std for every row. cols must equal size() (asserted).
-  void apply(MatrixView<float> data) const noexcept;
-  /// Copies `from` into `to` standardized (same shapes, asserted). No allocation.
-  void apply(MatrixView<const float> from, MatrixView<float> to) const noexcept;
-  /// In place: x = x * std + mean (the inverse of apply).
-  void invert(MatrixView<float> data) const noexcept;
+  /// In place: x = (x - mean) / std for every row. cols must equal size() (shape_error).
+  void apply(MatrixView<float> data) const;
+  /// Copies `from` into `to` standardized (same shapes, each size() wide, else shape_error).
+  /// No allocation.
+  void apply(MatrixView<const float> from, MatrixView<float> to) const;
+  /// In place: x = x * std + mean (the inverse of apply; shape_error as apply).
+  void invert(MatrixView<float> data) const;
 
   [[nodiscard]] std::size_t size() const noexcept { return mean_.size(); }
   [[nodiscard]] std::span<const float> mean() const noexcept { return mean_; }
@@ -122,16 +123,30 @@ inline void Standardizer::fit(MatrixView<const float> data) {
   }
 }
 
-inline void Standardizer::apply(MatrixView<float> data) const noexcept {
-  DEEPSIG_ASSERT(data.cols() == size());
+namespace detail {
+inline void check_standardizer_width(std::size_t cols, std::size_t size, const char* what) {
+  if (cols != size) {
+    throw shape_error(std::string("Standardizer::") + what + ": data has " + std::to_string(cols) +
+                      " columns, the standardizer has " + std::to_string(size));
+  }
+}
+}  // namespace detail
+
+inline void Standardizer::apply(MatrixView<float> data) const {
+  detail::check_standardizer_width(data.cols(), size(), "apply");
   for (std::size_t r = 0; r < data.rows(); ++r) {
     const auto row = data.row(r);
     for (std::size_t c = 0; c < row.size(); ++c) row[c] = (row[c] - mean_[c]) / stddev_[c];
   }
 }
 
-inline void Standardizer::apply(MatrixView<const float> from, MatrixView<float> to) const noexcept {
-  DEEPSIG_ASSERT(from.cols() == size() && to.cols() == size() && from.rows() == to.rows());
+inline void Standardizer::apply(MatrixView<const float> from, MatrixView<float> to) const {
+  detail::check_standardizer_width(from.cols(), size(), "apply");
+  detail::check_standardizer_width(to.cols(), size(), "apply (output)");
+  if (from.rows() != to.rows()) {
+    throw shape_error("Standardizer::apply: " + std::to_string(from.rows()) + " input rows, " +
+                      std::to_string(to.rows()) + " output rows");
+  }
   for (std::size_t r = 0; r < from.rows(); ++r) {
     const auto in = from.row(r);
     const auto out = to.row(r);
@@ -139,8 +154,8 @@ inline void Standardizer::apply(MatrixView<const float> from, MatrixView<float> 
   }
 }
 
-inline void Standardizer::invert(MatrixView<float> data) const noexcept {
-  DEEPSIG_ASSERT(data.cols() == size());
+inline void Standardizer::invert(MatrixView<float> data) const {
+  detail::check_standardizer_width(data.cols(), size(), "invert");
   for (std::size_t r = 0; r < data.rows(); ++r) {
     const auto row = data.row(r);
     for (std::size_t c = 0; c < row.size(); ++c) row[c] = row[c] * stddev_[c] + mean_[c];

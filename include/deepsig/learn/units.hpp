@@ -27,13 +27,63 @@
 #include <cstdint>
 #include <limits>
 #include <span>
+#include <string>
 #include <string_view>
 
 #include "deepsig/config.hpp"
+#include "deepsig/error.hpp"
 #include "deepsig/math/matrix.hpp"
 #include "deepsig/math/random.hpp"
 
 DEEPSIG_BEGIN_NAMESPACE
+
+namespace detail {
+// Entry checks of the public Rbm functions (learn/rbm.hpp), in every build: an input of
+// in_rows x in_cols and an output of out_rows x out_cols where in_need and out_need columns and
+// equal row counts are required. Throws shape_error "Rbm::<fn>: input is 2 x 5 and output
+// 3 x 4, expected n x 6 and n x 4".
+inline void check_rbm_io(std::string_view fn, std::size_t in_rows, std::size_t in_cols, std::size_t in_need,
+                         std::size_t out_rows, std::size_t out_cols, std::size_t out_need) {
+  if (in_cols == in_need && out_cols == out_need && in_rows == out_rows) return;
+  throw shape_error("Rbm::" + std::string(fn) + ": input is " + std::to_string(in_rows) + " x " +
+                    std::to_string(in_cols) + " and output " + std::to_string(out_rows) + " x " +
+                    std::to_string(out_cols) + ", expected n x " + std::to_string(in_need) + " and n x " +
+                    std::to_string(out_need));
+}
+// An input of `cols` values per row where `need` are required.
+inline void check_rbm_input(std::string_view fn, std::size_t cols, std::size_t need) {
+  if (cols == need) return;
+  throw shape_error("Rbm::" + std::string(fn) + ": input has " + std::to_string(cols) + " values per row, the RBM has " +
+                    std::to_string(need) + " visible units");
+}
+// Entry check of Rbm::cd_gradient: a non-empty batch of `visible` columns that fits the
+// workspace (RbmWorkspace::resize(rows, visible, hidden) with rows >= the batch), a gradient of
+// the RBM's shapes and k >= 1. Templated because the two types are declared in rbm.hpp.
+template <class Workspace, class Gradient>
+void check_rbm_cd_gradient(MatrixView<const float> batch, std::uint32_t k, const Workspace& work, const Gradient& grad,
+                           std::size_t visible, std::size_t hidden) {
+  const std::size_t n = batch.rows();
+  std::string problem;
+  if (n == 0) {
+    problem = "the batch is empty";
+  } else if (batch.cols() != visible) {
+    problem = "the batch has " + std::to_string(batch.cols()) + " columns, the RBM " + std::to_string(visible) +
+              " visible units";
+  } else if (k == 0) {
+    problem = "k must be at least 1";
+  } else if (work.visible.rows() < 2 * n || work.visible.cols() != visible || work.hidden.rows() < 2 * n ||
+             work.hidden.cols() != hidden || work.h.rows() < n || work.h.cols() != hidden ||
+             work.squared_error.size() != visible) {
+    problem = "the workspace does not fit a batch of " + std::to_string(n) + " rows of a " + std::to_string(visible) +
+              " x " + std::to_string(hidden) + " RBM (RbmWorkspace::resize)";
+  } else if (grad.weights.rows() != visible || grad.weights.cols() != hidden || grad.visible_bias.size() != visible ||
+             grad.hidden_bias.size() != hidden) {
+    problem = "the gradient is not shaped like a " + std::to_string(visible) + " x " + std::to_string(hidden) +
+              " RBM (RbmGradient::resize)";
+  }
+  if (!problem.empty()) throw shape_error("Rbm::cd_gradient: " + problem);
+}
+}  // namespace detail
 
 /// e^x in float, written with +, *, and exact conversions only (Cody-Waite range reduction and
 /// the Cephes expf polynomial; max relative error about 2e-7, i.e. 1-2 ulp). Two reasons not to

@@ -12,16 +12,20 @@
 //    contents of C are not read (they may be uninitialised or NaN), as in BLAS.
 //  * C must not overlap A or B. Views with any stride (blocks of larger matrices) are
 //    fine; elements of the parent outside C's block are never written.
-//  * Threads: `GemmOptions::threads` is the number of std::jthread workers the call may
-//    use (the calling thread counts as one; 0 and 1 both mean "run on the caller"). There
-//    is no hidden pool: threads are started and joined inside the call, so use >1 only
-//    for products that take at least a few hundred microseconds.
+//  * Threads: `GemmOptions::threads` is the number of threads the call may use (the calling
+//    thread counts as one; 0 and 1 both mean "run on the caller"). There is no hidden pool:
+//    without `GemmOptions::workers` threads are started and joined inside the call; with a
+//    caller-owned GemmWorkers the same threads (and their scratch) serve every call.
+//  * Kernels: chosen per call from the CPU (math/cpu.hpp: active_kernel_set(), read once at
+//    the start of the call): baseline x86-64, AVX2 + FMA, or AVX-512, whatever the compile
+//    flags. The compile flags no longer choose the kernel (unless DEEPSIG_NO_DISPATCH).
 //  * Determinism: the result does not depend on the thread count, bit for bit. The
-//    blocking (tile sizes over k, n and m) is fixed by the scalar type and the
-//    compile-time ISA only; threads merely divide the output tiles among themselves, and
-//    each output element is computed by exactly one thread with the same summation order.
-//    So "same seed, same model" holds for any `threads`. (Different compilers or -march
-//    flags may change the last bits: FMA contraction and vector width differ.)
+//    blocking (tile sizes over k, n and m) is fixed by the scalar type and the kernel set
+//    only; threads merely divide the output tiles among themselves, and each output element
+//    is computed by exactly one thread with the same summation order. So "same seed, same
+//    model" holds for any `threads`. For one kernel set the bits are those of the build with
+//    the matching -march without dispatch; the baseline set differs from the FMA sets in the
+//    last bits (avx2 and avx512 agree with each other: same summation order, both FMA).
 //  * Allocation: products whose packed panels fit in a small stack buffer do not touch
 //    the heap; larger ones use a per-thread scratch buffer that grows to the largest
 //    request and is reused by later calls on the same thread (worker threads of a call
@@ -36,20 +40,67 @@
 // summed in increasing k): slow, obviously correct, for tests and benchmarks.
 #pragma once
 
+#include <condition_variable>
 #include <cstddef>
+#include <cstdint>
+#include <mutex>
+#include <thread>
 #include <type_traits>
 #include <vector>
 
 #include "deepsig/config.hpp"
+#include "deepsig/math/cpu.hpp"
 #include "deepsig/math/matrix.hpp"
 
 DEEPSIG_BEGIN_NAMESPACE
 
+/// Reusable worker threads for threaded products, owned by the caller (there is no hidden
+/// global pool). `GemmWorkers w(2)` starts one background thread (the calling thread is the
+/// other); products given `GemmOptions{.workers = &w}` split over them, and the workers keep
+/// their packing scratch between calls, so repeated products (an RBM training run) pay neither
+/// the thread start nor the first-touch of a new scratch buffer per call, which is what made
+/// GemmOptions::threads alone slower than one thread on small products.
+/// One product at a time: run() must not be called concurrently or from inside a task.
+/// The destructor stops and joins the threads.
+class GemmWorkers {
+ public:
+  /// `threads` threads in all, the caller included (0 and 1: no background thread).
+  explicit GemmWorkers(unsigned threads);
+  ~GemmWorkers();
+  GemmWorkers(const GemmWorkers&) = delete;
+  GemmWorkers& operator=(const GemmWorkers&) = delete;
+
+  /// Threads in all, the caller included.
+  [[nodiscard]] unsigned size() const noexcept { return static_cast<unsigned>(threads_.size()) + 1; }
+
+  /// Runs task(i) for every i in [0, count) (count <= size()): i = 0 on the calling thread, the
+  /// others on the workers; returns when all have finished. `task` must not throw.
+  template <class F>
+  void run(std::size_t count, F&& task);
+
+ private:
+  void run_erased(std::size_t count, void (*call)(void*, std::size_t), void* ctx);
+  void loop(std::size_t index);
+
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  std::vector<std::jthread> threads_;
+  std::uint64_t generation_ = 0;
+  std::size_t count_ = 0, pending_ = 0;
+  void (*call_)(void*, std::size_t) = nullptr;
+  void* ctx_ = nullptr;
+  bool stop_ = false;
+};
+
 /// Options of one product call.
 struct GemmOptions {
-  /// Worker threads the call may use; >1 splits C's row tiles (or column tiles when C has
-  /// few rows) over std::jthread workers started for this call. Never a hidden pool.
+  /// Threads the call may use, the caller included; >1 splits C's row tiles (or column tiles
+  /// when C has few rows) over std::jthread workers started for this call, or over `workers`
+  /// when given. Products below about 2^18 multiply-adds always run on the caller.
   unsigned threads = 1;
+  /// Reusable workers (see GemmWorkers); when set, the product uses min(threads, size()) of
+  /// them (threads <= 1: all of them) instead of starting threads.
+  GemmWorkers* workers = nullptr;
 };
 
 /// C = beta * C + alpha * A * B. A: m x k, B: k x n, C: m x n.
@@ -70,7 +121,10 @@ void gemm_nt(MatrixView<const std::type_identity_t<S>> a, MatrixView<const std::
 /// The right operand op(B) (k x n) of products, packed once into the GEMM kernel's panel
 /// layout (about k * n elements, n rounded up to the register tile). Owns a copy: later
 /// changes to the source matrix are not seen until the next pack. The layout depends on the
-/// compile flags, so a PackedMatrix is for products in the same program, not for storage.
+/// kernel set active when it was packed (recorded: kernel_set()), so a PackedMatrix is for
+/// products in the same program, not for storage. Used under another set (the cap changed
+/// since), a product unpacks it into a temporary copy and computes the other set's bits
+/// (correct, but it allocates and copies): repack after changing the cap.
 template <class S>
 class PackedMatrix {
  public:
@@ -89,8 +143,11 @@ class PackedMatrix {
   /// reading all of b again. After pack_transposed, `first` must be a multiple of
   /// panel_width() and `count` too unless the strip ends at the last row (asserted).
   void repack_rows(MatrixView<const std::type_identity_t<S>> b, std::size_t first, std::size_t count);
-  /// Columns per packed panel (the kernel's register tile width; depends on the compile flags).
-  [[nodiscard]] static constexpr std::size_t panel_width() noexcept;
+  /// Columns per packed panel: the register tile width of the kernel set it was packed for
+  /// (8 baseline, 16 avx2, 32 avx512 for float).
+  [[nodiscard]] std::size_t panel_width() const noexcept;
+  /// The kernel set whose layout the panels have (the active one at the last pack()).
+  [[nodiscard]] KernelSet kernel_set() const noexcept { return set_; }
 
   /// k: rows of op(B).
   [[nodiscard]] std::size_t rows() const noexcept { return rows_; }
@@ -104,6 +161,7 @@ class PackedMatrix {
   std::vector<S> panels_;
   std::size_t rows_ = 0, cols_ = 0;
   bool transposed_ = false;
+  KernelSet set_ = KernelSet::baseline;
 };
 
 /// C = beta * C + alpha * A * op(B) with op(B) packed. A: m x k, C: m x n (asserted

@@ -13,9 +13,9 @@
 // integer arithmetic and exact conversions only, and are bit-identical everywhere. `normal()` also
 // uses only +, -, *, / and sqrt (all correctly rounded by IEEE-754) and a logarithm written here
 // instead of std::log (whose last bit differs between C libraries); it is bit-identical on every
-// platform as long as the compiler does not contract a*b+c into fused multiply-adds. GCC does
-// contract when it targets FMA hardware (-march=native, -mfma); add -ffp-contract=off if models
-// must be bit-identical across such builds.
+// platform for one kernel set (math/cpu.hpp): its arithmetic is compiled once per set, and
+// the FMA sets (avx2, avx512) contract a*b+c into fused multiply-adds where the baseline set
+// does not, exactly as builds with and without -march=x86-64-v3 did before run-time dispatch.
 #pragma once
 
 #include <array>
@@ -27,6 +27,8 @@
 #include <utility>
 
 #include "deepsig/config.hpp"
+#include "deepsig/math/cpu.hpp"
+#include "deepsig/math/detail/ks_dispatch.hpp"
 
 DEEPSIG_BEGIN_NAMESPACE
 
@@ -109,48 +111,17 @@ class Rng {
   constexpr bool bernoulli(float p) noexcept { return uniform_float() < p; }
 
   /// Standard normal N(0, 1), Marsaglia's polar method (two values per accepted pair; the
-  /// second is kept for the next call). See the header comment on portability.
-  double normal() noexcept {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
-    }
-    for (;;) {
-      const double u = 2.0 * uniform_double() - 1.0;
-      const double v = 2.0 * uniform_double() - 1.0;
-      const double s = u * u + v * v;
-      if (s >= 1.0 || s == 0.0) continue;
-      const double factor = std::sqrt(-2.0 * portable_log(s) / s);
-      spare_ = v * factor;
-      has_spare_ = true;
-      return u * factor;
-    }
-  }
+  /// second is kept for the next call). See the header comment on portability. The arithmetic
+  /// is compiled per kernel set (math/cpu.hpp) and runs the active set's copy: the baseline
+  /// set gives the bits of a build without FMA, avx2 and avx512 those of a build with it.
+  double normal() noexcept;
   /// N(mean, stddev^2).
-  double normal(double mean, double stddev) noexcept { return mean + stddev * normal(); }
+  double normal(double mean, double stddev) noexcept;
 
   /// Natural logarithm of x > 0 using only IEEE-exact operations (frexp, +, *, /), accurate to
-  /// about 1 ulp; used by normal() so that it does not depend on the C library's log.
-  static double portable_log(double x) noexcept {
-    int e = 0;
-    double m = std::frexp(x, &e);  // x = m * 2^e, m in [0.5, 1), exact
-    if (m < 0.70710678118654752440) {
-      m *= 2.0;
-      --e;
-    }
-    // log(m) = 2 atanh(s), s = (m - 1) / (m + 1), |s| <= 0.1716, so s^2 <= 0.0295 and 12 terms
-    // of the odd series reach double precision.
-    const double s = (m - 1.0) / (m + 1.0);
-    const double s2 = s * s;
-    double term = s;
-    double sum = 0.0;
-    for (int k = 1; k <= 25; k += 2) {
-      sum += term / k;
-      term *= s2;
-    }
-    constexpr double kLn2 = 0.693147180559945309417232121458176568;
-    return 2.0 * sum + static_cast<double>(e) * kLn2;
-  }
+  /// about 1 ulp; used by normal() so that it does not depend on the C library's log. Per
+  /// kernel set like normal().
+  static double portable_log(double x) noexcept;
 
  private:
   static constexpr std::uint64_t rotl(std::uint64_t x, int k) noexcept {
@@ -232,6 +203,52 @@ class LaneRng {
 
   State state_{};
 };
+
+DEEPSIG_END_NAMESPACE
+
+// The floating-point parts of Rng::normal, once per kernel set.
+#define DEEPSIG_KS_FILE_ "deepsig/math/detail/random_kernels.hpp"
+#include "deepsig/math/detail/ks_each.hpp"
+#undef DEEPSIG_KS_FILE_
+
+DEEPSIG_BEGIN_NAMESPACE
+
+inline double Rng::normal() noexcept {
+  if (has_spare_) {
+    has_spare_ = false;
+    return spare_;
+  }
+  double z = 0.0;
+  DEEPSIG_KS_DISPATCH_(active_kernel_set(), ::deepsig::detail::random, z = K::polar_normal(*this, spare_));
+  has_spare_ = true;
+  return z;
+}
+
+inline double Rng::normal(double mean, double stddev) noexcept {
+  const double z = normal();
+  double out = 0.0;
+  DEEPSIG_KS_DISPATCH_(active_kernel_set(), ::deepsig::detail::random, out = K::scale_shift(mean, stddev, z));
+  return out;
+}
+
+namespace detail::random {
+/// Whether kernel set `ks` contracts a * b + c into a fused multiply-add in this build: true for
+/// avx2 and avx512 in optimized builds (GCC contracts from -O2 on, Clang always), false for
+/// baseline. The last bits of normal() and of trained models depend on it.
+inline bool contracts(KernelSet ks) noexcept {
+  volatile double a = 1.0 + 0x1p-30, c = -(1.0 + 0x1p-29);  // volatile: no constant folding
+  const double x = a, y = c;
+  double r = 0.0;
+  DEEPSIG_KS_DISPATCH_(ks, ::deepsig::detail::random, r = K::multiply_add(x, x, y));
+  return r != 0.0;  // exactly 2^-60 with one rounding, 0 with two
+}
+}  // namespace detail::random
+
+inline double Rng::portable_log(double x) noexcept {
+  double out = 0.0;
+  DEEPSIG_KS_DISPATCH_(active_kernel_set(), ::deepsig::detail::random, out = K::portable_log(x));
+  return out;
+}
 
 /// Fisher-Yates shuffle driven by `rng` (portable, unlike std::shuffle). O(n), no allocation.
 template <class T>

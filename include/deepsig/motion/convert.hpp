@@ -45,16 +45,47 @@
 
 DEEPSIG_BEGIN_NAMESPACE
 
+/// Why a clip cannot be converted: a joint the other convention cannot hold (position
+/// channels below the BVH root), a bone whose length overflows, a joint the target skeleton
+/// needs and the source lacks, a value that becomes infinite. `what()` is the message alone,
+/// in the user's terms (joints and skeletons by name, frames 1-based), without the name of
+/// the function that found it; `skeleton()` and `joint()` say where, so that a caller that
+/// knows which file each skeleton came from can report `file:line:col: error: message` (the
+/// deepsig command does). Derives from skeleton_error, which these functions threw before.
+class conversion_error : public skeleton_error {
+ public:
+  /// Which skeleton `joint()` indexes.
+  enum class Side { source, target };
+  /// What of the joint is wrong, so a caller can point at that part of its definition.
+  enum class Part { joint, offset, channels };
+  static constexpr std::size_t kNoJoint = static_cast<std::size_t>(-1);
+
+  explicit conversion_error(const std::string& message, Side side = Side::source, std::size_t joint = kNoJoint,
+                            Part part = Part::joint)
+      : skeleton_error(message), side_(side), joint_(joint), part_(part) {}
+
+  [[nodiscard]] Side skeleton() const noexcept { return side_; }
+  /// Index of the joint in that skeleton, or kNoJoint.
+  [[nodiscard]] std::size_t joint() const noexcept { return joint_; }
+  [[nodiscard]] Part part() const noexcept { return part_; }
+
+ private:
+  Side side_;
+  std::size_t joint_;
+  Part part_;
+};
+
 /// Converts an ASF skeleton and its motion to BVH conventions (see the header comment).
-/// Precondition: m.dofs() == asf.dof_count() (throws skeleton_error otherwise, as the two come
-/// from different files). The result has SourceFormat::bvh, keeps the skeleton name, length
+/// Precondition: m.dofs() == asf.dof_count() (throws conversion_error otherwise, as the two
+/// come from different files). The result has SourceFormat::bvh, keeps the skeleton name, length
 /// unit and frame time, and is writable by write_bvh. O(frames x joints); allocates the result.
 inline Clip asf_to_bvh(const Skeleton& asf, const Motion& m);
 
 /// Converts a BVH skeleton and its motion to ASF conventions (see the header comment).
-/// Throws skeleton_error when m.dofs() != bvh.dof_count(), or when a joint other than the
-/// root has position channels (ASF allows translation only on the root); the message names
-/// the joint. The result has SourceFormat::asf and is writable by write_asf / write_amc.
+/// Throws conversion_error (a skeleton_error) when m.dofs() != bvh.dof_count(), when a joint
+/// other than the root has position channels (ASF allows translation only on the root), or
+/// when a bone's length or an intermediate bone's vector overflows to infinity (offsets near
+/// 1e308); the error names the joint and indexes it in `bvh`. The result has SourceFormat::asf and is writable by write_asf / write_amc.
 /// O(frames x DOFs); allocates the result.
 inline Clip bvh_to_asf(const Skeleton& bvh, const Motion& m);
 
@@ -82,8 +113,9 @@ struct TransferReport {
 /// from the triple nearest zero and moves continuously (most CMU clips; a file that starts
 /// at, say, rhumerus -220 -174 101 comes back as the equivalent -40 -5.6 -79). This is the way back from
 /// BVH to the original ASF: `transfer_motion(bvh, m, original_asf)` returns the AMC values.
-/// Throws skeleton_error if m.dofs() != from.dof_count() or a joint of `to` with DOFs has no
-/// joint of the same name in `from`. O(frames x joints); allocates the result.
+/// Throws conversion_error (a skeleton_error) if m.dofs() != from.dof_count(), if a joint of
+/// `to` with DOFs has no joint of the same name in `from` (indexed in `to`, Side::target), or
+/// if a translation overflows to infinity (indexed in `from`). O(frames x joints); allocates the result.
 inline Motion transfer_motion(const Skeleton& from, const Motion& m, const Skeleton& to,
                               TransferReport* report = nullptr);
 

@@ -29,6 +29,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -89,6 +90,12 @@ struct RawSkeleton {
   double mass_unit = 1.0;    ///< ASF `:units mass`
   std::vector<RawJoint> joints;  ///< parents before children; joints[0] is the root
 };
+
+/// Most joints a file reader accepts in one skeleton: parse_bvh counts every ROOT, JOINT and
+/// End Site (kBvhMaxJoints), parse_asf every bone of :bonedata (the end sites it adds come on
+/// top). Real skeletons have tens to a few hundred joints; the cap bounds the time and memory
+/// a hostile file can cost. build_skeleton itself has no cap (it is linear in the joints).
+inline constexpr std::size_t kMaxFileJoints = 10000;
 
 /// A validated joint of a runtime Skeleton.
 struct Joint {
@@ -188,6 +195,7 @@ inline Mat3 axis_rotation(Vec3 degrees, std::array<Axis, 3> order) noexcept {
 /// the only root; a parent index does not precede its child; a name is empty or repeated; a
 /// joint has more than 6 DOFs, a repeated DOF, more than 3 rotation DOFs, or a limits list
 /// of the wrong length; an end site has DOFs or children; a value is not finite.
+/// O(joints) expected time (names are checked with a hash table).
 inline Skeleton build_skeleton(const RawSkeleton& raw) {
   auto fail = [&](const std::string& what) -> void {
     throw skeleton_error("skeleton '" + raw.name + "': " + what);
@@ -200,6 +208,8 @@ inline Skeleton build_skeleton(const RawSkeleton& raw) {
   s.length_unit_ = raw.length_unit;
   s.mass_unit_ = raw.mass_unit;
   s.joints_.reserve(raw.joints.size());
+  std::unordered_set<std::string_view> names;  // of the joints that are not end sites
+  names.reserve(raw.joints.size());
   std::uint32_t dof = 0;
   for (std::size_t i = 0; i < raw.joints.size(); ++i) {
     const RawJoint& r = raw.joints[i];
@@ -213,8 +223,7 @@ inline Skeleton build_skeleton(const RawSkeleton& raw) {
     }
     if (!r.end_site) {
       if (r.name.empty()) fail("joint " + std::to_string(i) + " has no name");
-      for (std::size_t k = 0; k < i; ++k)
-        if (!raw.joints[k].end_site && raw.joints[k].name == r.name) fail(who + " is defined twice");
+      if (!names.insert(r.name).second) fail(who + " is defined twice");
     }
     if (r.dofs.size() > 6) fail(who + " has " + std::to_string(r.dofs.size()) + " DOFs (at most 6)");
     if (r.end_site && !r.dofs.empty()) fail(who + " is an end site with DOFs");
@@ -261,16 +270,19 @@ inline Skeleton build_skeleton(const RawSkeleton& raw) {
     s.joints_.push_back(std::move(j));
   }
   // Bones without a parsed length (BVH) take their vector from the first child's offset.
-  for (std::size_t i = 0; i < s.joints_.size(); ++i) {
-    Joint& j = s.joints_[i];
-    if (j.end_site || raw.joints[i].length != 0.0 || raw.format == SourceFormat::asf) continue;
-    for (std::size_t c = i + 1; c < s.joints_.size(); ++c) {
-      if (s.joints_[c].parent == static_cast<std::int32_t>(i)) {
-        const double len = norm(s.joints_[c].offset);
-        j.length = len;
-        j.direction = len > 0.0 ? s.joints_[c].offset * (1.0 / len) : Vec3{};
-        break;
-      }
+  if (raw.format != SourceFormat::asf) {
+    constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
+    std::vector<std::size_t> first_child(s.joints_.size(), kNone);
+    for (std::size_t c = s.joints_.size(); c-- > 1;) {
+      first_child[static_cast<std::size_t>(s.joints_[c].parent)] = c;  // the lowest index wins
+    }
+    for (std::size_t i = 0; i < s.joints_.size(); ++i) {
+      Joint& j = s.joints_[i];
+      if (j.end_site || raw.joints[i].length != 0.0 || first_child[i] == kNone) continue;
+      const Vec3 offset = s.joints_[first_child[i]].offset;
+      const double len = norm(offset);
+      j.length = len;
+      j.direction = len > 0.0 ? offset * (1.0 / len) : Vec3{};
     }
   }
   return s;

@@ -10,7 +10,10 @@
 DEEPSIG_BEGIN_NAMESPACE
 
 inline std::size_t channel_width(const LayoutSpec& layout, FeatureKind kind, std::size_t c) {
-  DEEPSIG_ASSERT(c < layout.channels.size());
+  if (c >= layout.channels.size()) {
+    throw shape_error("features: no channel " + std::to_string(c) + " in layout '" + layout.name + "' (" +
+                      std::to_string(layout.channels.size()) + " channels)");
+  }
   return kind == FeatureKind::angles ? layout.channels[c].dofs.size() : 3 * layout.channels[c].joints.size();
 }
 
@@ -61,7 +64,7 @@ inline void FeatureSet::reserve(std::size_t rows) {
 }
 
 inline void FeatureSet::append(const FeatureSet& other) {
-  if (other.sizes_ != sizes_) throw error("feature sets of different channel widths cannot be joined");
+  if (other.sizes_ != sizes_) throw shape_error("feature sets of different channel widths cannot be joined");
   for (std::size_t c = 0; c < sizes_.size(); ++c) data_[c].insert(data_[c].end(), other.data_[c].begin(), other.data_[c].end());
   rows_ += other.rows_;
 }
@@ -160,9 +163,15 @@ inline void FeatureExtractor::extract(const Motion& m, FrameRange range, std::sp
     throw error("features: frames " + std::to_string(range.first + 1) + "-" + std::to_string(range.last + 1) +
                 " are not inside the clip's " + std::to_string(m.frames()) + " frames");
   }
-  DEEPSIG_ASSERT(out.size() == widths_.size());
+  if (out.size() != widths_.size()) {
+    throw shape_error("features: " + std::to_string(out.size()) + " output buffers for " +
+                      std::to_string(widths_.size()) + " channels");
+  }
   for (std::size_t c = 0; c < widths_.size(); ++c) {
-    if (out[c].size() != input_size(c)) throw error("features: output buffer of channel " + std::to_string(c) + " has the wrong size");
+    if (out[c].size() != input_size(c)) {
+      throw shape_error("features: output buffer of channel " + std::to_string(c) + " has " +
+                        std::to_string(out[c].size()) + " floats, expected " + std::to_string(input_size(c)));
+    }
   }
   // Relocation from the first frame: its heading and root position.
   const std::span<const double> first = m.frame(range.first);
@@ -258,9 +267,15 @@ inline void FeatureExtractor::extract(const Motion& m, FrameRange range, std::sp
 }
 
 inline void FeatureExtractor::extract_all(const Motion& m, std::span<const FrameRange> ranges, FeatureSet& set) {
-  if (set.channels() != widths_.size()) throw error("features: the feature set has the wrong number of channels");
+  if (set.channels() != widths_.size()) {
+    throw shape_error("features: the feature set has " + std::to_string(set.channels()) + " channels, expected " +
+                      std::to_string(widths_.size()));
+  }
   for (std::size_t c = 0; c < widths_.size(); ++c) {
-    if (set.input_size(c) != input_size(c)) throw error("features: the feature set has the wrong channel widths");
+    if (set.input_size(c) != input_size(c)) {
+      throw shape_error("features: the feature set's channel " + std::to_string(c) + " is " +
+                        std::to_string(set.input_size(c)) + " wide, expected " + std::to_string(input_size(c)));
+    }
   }
   for (const FrameRange& r : ranges) {
     const std::vector<std::span<float>> row = set.add_row();

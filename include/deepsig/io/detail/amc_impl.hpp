@@ -53,7 +53,14 @@ inline bool amc_fast_double(const char* first, const char* last, double& out) no
 
 inline Motion parse_amc_text(std::string_view text, const std::string& file, const Skeleton& skeleton,
                              double frame_time) {
-  DEEPSIG_ASSERT(frame_time > 0.0);
+  // The frame time is the caller's, not the file's, and is checked in every build: 1 / 4e-320
+  // is an infinite frame rate, and an infinite or NaN time would make every duration so.
+  if (!(frame_time > 0.0) || !std::isfinite(frame_time) || !std::isfinite(1.0 / frame_time)) {
+    char shown[32];
+    const auto r = std::to_chars(shown, shown + sizeof shown, frame_time);
+    throw error(file + ": error: frame time " + std::string(shown, r.ptr) +
+                " s is not usable (it must be positive and finite, with a finite frame rate 1 / frame time)");
+  }
   const TextCursor cur(text, file);  // for messages and slow paths only
   const std::size_t dofs = skeleton.dof_count();
 
@@ -84,7 +91,7 @@ inline Motion parse_amc_text(std::string_view text, const std::string& file, con
 
   const char* const begin = text.data();
   const char* const end = begin + text.size();
-  const char* p = begin;
+  const char* p = begin + text_start(text, file);  // past a UTF-8 byte order mark; UTF-16 is refused
   auto offset = [begin](const char* q) { return static_cast<std::size_t>(q - begin); };
 
   bool radians = false;
@@ -94,6 +101,7 @@ inline Motion parse_amc_text(std::string_view text, const std::string& file, con
   std::size_t line_in_frame = 0;
   std::size_t seen = 0;
   std::size_t first_frame_pos = 0;
+  std::size_t last_frame_pos = 0;
   double* row = nullptr;
 
   // Called at a frame line or the end of the text: the frame just finished must be complete.
@@ -134,10 +142,18 @@ inline Motion parse_amc_text(std::string_view text, const std::string& file, con
     }
 
     // A frame line holds one token, the frame number.
-    if ((c >= '0' && c <= '9') || c == '+') {
+    if ((c >= '0' && c <= '9') || c == '+' || c == '-') {
       const char* q = p;
       while (q < end && TextCursor::is_blank(*q)) ++q;
       if (q == end || TextCursor::is_eol(*q)) {
+        if (c == '-') {
+          // `-1` alone on a line is a frame number, not a bone without values.
+          bool digits = tok.size() > 1;
+          for (const char d : tok.substr(1)) digits = digits && d >= '0' && d <= '9';
+          if (digits) cur.fail_at(offset(t), "frame numbers must not be negative, found " + quote_token(tok));
+        }
+      }
+      if (c != '-' && (q == end || TextCursor::is_eol(*q))) {
         p = q;
         const std::uint64_t n = cur.to_count(tok, "frame number");
         if (frames > 0) {
@@ -158,6 +174,7 @@ inline Motion parse_amc_text(std::string_view text, const std::string& file, con
           first_frame_pos = offset(t);
         }
         frame_no = n;
+        last_frame_pos = offset(t);
         ++frames;
         seen = 0;
         line_in_frame = 0;
@@ -229,6 +246,9 @@ inline Motion parse_amc_text(std::string_view text, const std::string& file, con
     cur.fail_at(text.size(), "no frames (expected a line holding a frame number)");
   }
   check_complete(text.size());
+  if (!std::isfinite(static_cast<double>(frames) * frame_time)) {
+    cur.fail_at(last_frame_pos, std::to_string(frames) + " frames at the given frame time last longer than a double can hold");
+  }
   if (dofs == 0) return Motion(frames, 0, frame_time);
   return Motion(dofs, frame_time, std::move(values));
 }
@@ -248,6 +268,10 @@ inline std::string write_amc(const Skeleton& skeleton, const Motion& motion) {
   if (motion.dofs() != skeleton.dof_count()) {
     throw skeleton_error("skeleton '" + skeleton.name() + "' has " + std::to_string(skeleton.dof_count()) +
                          " DOFs but the motion has " + std::to_string(motion.dofs()) + " values per frame");
+  }
+  // What deepsig writes, deepsig reads: parse_amc rejects a file without frames.
+  if (motion.frames() == 0) {
+    throw error("the motion has no frames, and an AMC file needs at least one (parse_amc rejects one without)");
   }
   // The joints that get a line, with the name the line starts with.
   std::vector<std::pair<std::string_view, const Joint*>> lines;

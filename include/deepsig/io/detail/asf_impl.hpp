@@ -103,8 +103,9 @@ class AsfParser {
 
   Skeleton parse() {
     const std::string_view text = cur_.text();
+    cur_.seek(text_start(text, cur_.file()));  // past a UTF-8 byte order mark; UTF-16 is refused
     bool blank = true;
-    for (const char c : text) {
+    for (const char c : text.substr(cur_.pos())) {
       if (!TextCursor::is_space(c)) {
         blank = false;
         break;
@@ -157,6 +158,7 @@ class AsfParser {
     bool has_limits = false;
     Vec3 direction;
     double length = 0.0;
+    std::size_t length_pos = 0;
     Vec3 axis;
     std::array<Axis, 3> axis_order{Axis::x, Axis::y, Axis::z};
     std::size_t axis_pos = 0;
@@ -283,6 +285,9 @@ class AsfParser {
       if (!iequals(tok, "begin")) {
         cur_.fail_at(cur_.offset_of(tok), "expected 'begin' of a bone in :bonedata, found " + quote_token(tok));
       }
+      if (bones_.size() >= kMaxFileJoints) {
+        cur_.fail_at(cur_.offset_of(tok), "more than " + std::to_string(kMaxFileJoints) + " bones");
+      }
       expect_eol("'begin'");
       parse_bone(cur_.offset_of(tok));
     }
@@ -330,6 +335,7 @@ class AsfParser {
         expect_eol("bone direction");
       } else if (iequals(key, "length")) {
         const std::string_view t = cur_.token();
+        b.length_pos = cur_.offset_of(t);
         b.length = cur_.to_double(t, "bone length");
         if (b.length < 0.0) cur_.fail_at(cur_.offset_of(t), "bone length " + quote_token(t) + " is negative");
         b.has_length = true;
@@ -376,6 +382,13 @@ class AsfParser {
     if (!b.has_name) cur_.fail_at(begin_pos, "bone has no 'name'");
     if (!b.has_direction) cur_.fail_at(b.name_pos, "bone " + quote_token(b.name) + " has no 'direction'");
     if (!b.has_length) cur_.fail_at(b.name_pos, "bone " + quote_token(b.name) + " has no 'length'");
+    // direction * length is the offset of the bone's children (or of its end site): report an
+    // overflow here, at the length, rather than as a non-finite joint once the skeleton is built.
+    const Vec3 tip = b.direction * b.length;
+    if (!std::isfinite(tip.x) || !std::isfinite(tip.y) || !std::isfinite(tip.z)) {
+      cur_.fail_at(b.length_pos, "bone " + quote_token(b.name) +
+                                     ": direction * length is not finite (the bone ends out of the range of a double)");
+    }
     if (b.has_limits && b.limits.size() != b.dofs.size()) {
       cur_.fail_at(b.limits_pos, "bone " + quote_token(b.name) + " has " + std::to_string(b.limits.size()) +
                                      " limits for " + std::to_string(b.dofs.size()) + " DOFs");

@@ -442,6 +442,15 @@ inline Motion bvh_parse_motion(TextCursor& cur, const RawSkeleton& raw) {
   if (!(frame_time > 0.0)) {
     cur.fail_at(cur.offset_of(time_tok), "frame time " + quote_token(time_tok) + " must be positive");
   }
+  // Frame rate and duration must be finite too: 1 / 4e-320 is infinite, and so is 3 x 1e308.
+  if (!std::isfinite(1.0 / frame_time)) {
+    cur.fail_at(cur.offset_of(time_tok), "frame time " + quote_token(time_tok) +
+                                             " is too small (1 / frame time is not a finite frame rate)");
+  }
+  if (!std::isfinite(static_cast<double>(frames) * frame_time)) {
+    cur.fail_at(cur.offset_of(time_tok), "frame time " + quote_token(time_tok) + " is too large (" +
+                                             std::to_string(frames) + " frames last longer than a double can hold)");
+  }
 
   // Every value needs at least one byte of digits and one of whitespace before it, so the
   // count is checked against what remains before the frames are allocated.
@@ -517,7 +526,7 @@ inline void bvh_append_number(std::string& out, double v) {
 
 inline Clip parse_bvh(std::string_view text, const std::string& file) {
   TextCursor cur(text, file);
-  if (text.size() >= 3 && text.substr(0, 3) == "\xEF\xBB\xBF") cur.seek(3);  // UTF-8 byte order mark
+  cur.seek(text_start(text, file));  // past a UTF-8 byte order mark; UTF-16 is refused
   RawSkeleton raw;
   raw.format = SourceFormat::bvh;
   raw.length_unit = 1.0;

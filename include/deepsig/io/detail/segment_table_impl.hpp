@@ -91,13 +91,9 @@ inline std::vector<SegmentRow> parse_segment_table(std::string_view text, const 
                                                    const std::filesystem::path& base_dir,
                                                    const SegmentTableOptions& options) {
   std::vector<SegmentRow> rows;
-  std::size_t pos = 0;
+  std::size_t pos = text_start(text, file);  // past a UTF-8 byte order mark; UTF-16 is refused
   std::size_t line_no = 0;
-  std::size_t column0 = 1;  // column of a line's first byte (after a BOM, 4 on line 1)
-  if (text.substr(0, 3) == "\xEF\xBB\xBF") {
-    pos = 3;
-    column0 = 4;
-  }
+  const std::size_t column0 = pos + 1;  // column of a line's first byte (after a BOM, 4 on line 1)
   // Next line [start, end) without its line end; false at the end of the text.
   auto next_line = [&](std::string_view& line) {
     if (pos >= text.size()) return false;

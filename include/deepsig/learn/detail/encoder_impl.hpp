@@ -36,21 +36,29 @@ EncoderTrainReport MultiChannelEncoder<Layout, Frames, Layers>::train(const Chan
     }
   }
 
+  // Train into copies and commit only when every channel finished: a stop or an exception
+  // leaves the encoder as it was.
+  std::array<Standardizer, kChannels> st = standardizers_;
+  std::array<Stack, kChannels> stacks = stacks_;
   const std::vector<StackTrainReport> reports = detail::train_channels(
       kChannels, options.threads, progress, [&](std::size_t c, const ProgressCallback& serialized) {
         Matrix<float> standardized(n, input_size(c));
-        standardizers_[c].fit(data[c]);
-        standardizers_[c].apply(data[c], standardized.view());
+        st[c].fit(data[c]);
+        st[c].apply(data[c], standardized.view());
         Rng rng(derive_seed(options.seed, c));
         const std::string name = "channel '" + std::string(Layout::channels[c].name) + "'";
-        return stacks_[c].train(standardized.view(), options.layers, rng, c, name, serialized);
+        return stacks[c].train(standardized.view(), options.layers, rng, c, name, serialized);
       });
-  options_ = options;
   EncoderTrainReport report;
   for (const auto& r : reports) {
     report.epochs.insert(report.epochs.end(), r.epochs.begin(), r.epochs.end());
     report.stopped = report.stopped || r.stopped;
   }
+  if (report.stopped) return report;
+  standardizers_ = std::move(st);
+  stacks_ = std::move(stacks);
+  options_ = options;
+  trained_ = true;
   return report;
 }
 
@@ -65,6 +73,17 @@ template <SkeletonLayout Layout, std::size_t Frames, LayerSizeList Layers>
 void MultiChannelEncoder<Layout, Frames, Layers>::encode(const ChannelInputs& inputs, std::span<SignatureType> out,
                                                          EncoderWorkspace& work) const {
   const std::size_t n = out.size();
+  // Checked in every build before anything is written: a short view would be read past its
+  // end, a wrong width would encode whatever the buffers held.
+  for (std::size_t c = 0; c < kChannels; ++c) {
+    if (inputs[c].rows() != n || inputs[c].cols() != input_size(c)) {
+      throw shape_error("MultiChannelEncoder::encode: channel '" + std::string(Layout::channels[c].name) +
+                        "' input is " + std::to_string(inputs[c].rows()) + " x " + std::to_string(inputs[c].cols()) +
+                        ", expected " + std::to_string(n) + " x " + std::to_string(input_size(c)) + " (" +
+                        std::to_string(n) + " signatures, " + std::to_string(Frames) + " frames x " +
+                        std::to_string(channel_size<Layout>(c)) + " DOFs)");
+    }
+  }
   constexpr std::size_t max_input = Frames * kMaxChannelSize<Layout>;
   if (work.standardized.rows() != kEncodeChunk || work.standardized.cols() != max_input) {
     work.standardized.resize(kEncodeChunk, max_input);
@@ -73,7 +92,6 @@ void MultiChannelEncoder<Layout, Frames, Layers>::encode(const ChannelInputs& in
     work.top.resize(kEncodeChunk, kBitsPerChannel);
   }
   for (std::size_t c = 0; c < kChannels; ++c) {
-    DEEPSIG_ASSERT(inputs[c].rows() == n && inputs[c].cols() == input_size(c));
     for (std::size_t start = 0; start < n; start += kEncodeChunk) {
       const std::size_t rows = (std::min)(kEncodeChunk, n - start);
       const MatrixView<float> x = work.standardized.view().block(0, 0, rows, input_size(c));
@@ -108,7 +126,11 @@ auto MultiChannelEncoder<Layout, Frames, Layers>::encode_one(
     const std::array<std::span<const float>, kChannels>& segment, EncoderWorkspace& work) const -> SignatureType {
   ChannelInputs views;
   for (std::size_t c = 0; c < kChannels; ++c) {
-    DEEPSIG_ASSERT(segment[c].size() == input_size(c));
+    if (segment[c].size() != input_size(c)) {
+      throw shape_error("MultiChannelEncoder::encode_one: channel '" + std::string(Layout::channels[c].name) +
+                        "' has " + std::to_string(segment[c].size()) + " values, expected " +
+                        std::to_string(input_size(c)));
+    }
     views[c] = MatrixView<const float>(segment[c].data(), 1, segment[c].size(), segment[c].size());
   }
   SignatureType s;

@@ -1,6 +1,7 @@
 // deepsig: implementation of learn/model.hpp. Include learn/model.hpp instead.
 #pragma once
 
+#include <bit>
 #include <cmath>
 #include <utility>
 
@@ -55,6 +56,13 @@ inline void Model::repack() {
   }
 }
 
+inline void Model::set_format_version(std::uint32_t v) {
+  if (v != kModelFormatVersion2 && v != kModelFormatVersion3) {
+    throw error("model: format version " + std::to_string(v) + " cannot hold a Model (2 or 3)");
+  }
+  format_version_ = v;
+}
+
 inline void Model::set_channel(std::size_t c, Standardizer st, RbmStack stack) {
   if (c >= stacks_.size()) throw error("model: no channel " + std::to_string(c));
   if (st.size() != stacks_[c].input_size() || stack.input_size() != stacks_[c].input_size() ||
@@ -93,7 +101,7 @@ inline EncoderTrainReport Model::train(std::span<const MatrixView<const float>> 
                            layout_.channels[0].name + "' has " + std::to_string(n));
     }
   }
-  // Train into copies: an exception leaves the model as it was.
+  // Train into copies: a stop or an exception leaves the model as it was.
   std::vector<Standardizer> st = standardizers_;
   std::vector<RbmStack> stacks = stacks_;
   const std::vector<StackTrainReport> reports =
@@ -122,16 +130,18 @@ inline EncoderTrainReport Model::train(std::span<const MatrixView<const float>> 
         r.stopped = r.stopped || ft.stopped;
         return r;
       });
-  standardizers_ = std::move(st);
-  stacks_ = std::move(stacks);
-  options_ = options;
-  repack();
   EncoderTrainReport report;
   for (const auto& r : reports) {
     report.epochs.insert(report.epochs.end(), r.epochs.begin(), r.epochs.end());
     report.stopped = report.stopped || r.stopped;
   }
-  trained_ = !report.stopped;
+  // Commit only a finished run: a stop leaves the model as it was, like an exception.
+  if (report.stopped) return report;
+  standardizers_ = std::move(st);
+  stacks_ = std::move(stacks);
+  options_ = options;
+  trained_ = true;
+  repack();
   return report;
 }
 
@@ -144,19 +154,20 @@ inline void Model::encode(std::span<const MatrixView<const float>> inputs, std::
                           ModelWorkspace& work) const {
   const std::size_t channels = stacks_.size();
   if (inputs.size() != channels) {
-    throw error("model: " + std::to_string(inputs.size()) + " input channels, the model has " + std::to_string(channels));
+    throw shape_error("model: " + std::to_string(inputs.size()) + " input channels, the model has " +
+                      std::to_string(channels));
   }
   const std::size_t n = channels == 0 ? 0 : inputs[0].rows();
   const std::size_t words = words_per_signature();
   if (out.size() != n * words) {
-    throw error("model: output has " + std::to_string(out.size()) + " words, " + std::to_string(n) +
-                " signatures need " + std::to_string(n * words));
+    throw shape_error("model: output has " + std::to_string(out.size()) + " words, " + std::to_string(n) +
+                      " signatures need " + std::to_string(n * words));
   }
   for (std::size_t c = 0; c < channels; ++c) {
     if (inputs[c].rows() != n || inputs[c].cols() != input_size(c)) {
-      throw error("model: channel '" + layout_.channels[c].name + "' input is " + std::to_string(inputs[c].rows()) + " x " +
-                  std::to_string(inputs[c].cols()) + ", expected " + std::to_string(n) + " x " +
-                  std::to_string(input_size(c)));
+      throw shape_error("model: channel '" + layout_.channels[c].name + "' input is " +
+                        std::to_string(inputs[c].rows()) + " x " + std::to_string(inputs[c].cols()) + ", expected " +
+                        std::to_string(n) + " x " + std::to_string(input_size(c)));
     }
   }
   std::fill(out.begin(), out.end(), 0u);
@@ -205,7 +216,7 @@ inline constexpr std::uint32_t kMaxLayerSize = 1u << 16;
 
 inline std::string serialize_model(const Model& m) {
   BinaryWriter w;
-  put_file_header(w, kModelMagic, kModelFormatVersion2);
+  put_file_header(w, kModelMagic, m.format_version());
   const LayoutSpec& lay = m.layout();
   w.put_string(lay.name);
   w.put_u32(static_cast<std::uint32_t>(lay.channels.size()));
@@ -252,15 +263,17 @@ inline std::string serialize_model(const Model& m) {
 
 inline Model parse_model_bytes(std::string_view bytes, const std::string& file) {
   BinaryReader r(bytes, file);
+  std::uint32_t file_version = kModelFormatVersion2;
   (void)read_file_header(r, bytes, kModelMagic, "model", [&](std::uint32_t version) {
     if (version == kModelFormatVersion) {
       r.fail(8, "a format version 1 model: it does not describe its layout's DOFs and features, so only a program "
                 "compiled with its MultiChannelEncoder type can load it (deepsig::load_model<Encoder>); retrain it "
                 "with this version to use it here");
     }
-    if (version != kModelFormatVersion2) {
-      r.fail(8, "unsupported model format version " + std::to_string(version) + " (this build reads versions 1 and 2)");
+    if (version != kModelFormatVersion2 && version != kModelFormatVersion3) {
+      r.fail(8, "unsupported model format version " + std::to_string(version) + " (this build reads versions 1 to 3)");
     }
+    file_version = version;
   });
   std::size_t at = r.position();
 
@@ -351,6 +364,7 @@ inline Model parse_model_bytes(std::string_view bytes, const std::string& file) 
   Model m(std::move(lay), features, std::move(layers));
   m.set_options(options);
   m.set_trained(trained);
+  m.set_format_version(file_version);
   for (std::size_t c = 0; c < m.channels(); ++c) {
     const std::string channel = "channel " + std::to_string(c) + " ('" + m.layout().channels[c].name + "')";
     at = r.position();
@@ -387,6 +401,99 @@ inline Model read_model(const std::filesystem::path& path) {
   const std::string bytes = read_file(path);
   return parse_model_bytes(bytes, path.string());
 }
+
+// ---- MultiChannelEncoder files of versions 2 and 3 (learn/model_io.hpp) --------------------
+
+namespace detail {
+
+// "lhumerus.rx lhumerus.ry ...": a channel's DOFs as messages print them.
+inline std::string describe_dofs(const std::vector<DofSpec>& dofs) {
+  std::string s;
+  for (const DofSpec& d : dofs) {
+    if (!s.empty()) s += ' ';
+    s += d.bone + "." + std::string(dof_name(d.kind));
+  }
+  return s;
+}
+
+// Why a model's layout and features are not the inputs `want` and `frames` (angles) describe,
+// naming both sides, or "" when they are.
+inline std::string input_mismatch(const LayoutSpec& have, const FeatureSpec& features, const LayoutSpec& want,
+                                  std::uint32_t frames) {
+  if (have.name != want.name) return "the model is for layout '" + have.name + "', this encoder's is '" + want.name + "'";
+  if (have.channels.size() != want.channels.size()) {
+    return "the model's layout '" + have.name + "' has " + std::to_string(have.channels.size()) +
+           " channels, this encoder's has " + std::to_string(want.channels.size());
+  }
+  for (std::size_t c = 0; c < want.channels.size(); ++c) {
+    const ChannelSpecRt& h = have.channels[c];
+    const ChannelSpecRt& w = want.channels[c];
+    if (h.name != w.name) {
+      return "channel " + std::to_string(c) + " is '" + h.name + "' in the model, '" + w.name + "' in this encoder's layout";
+    }
+    if (h.dofs != w.dofs) {
+      std::size_t k = 0;
+      while (k < h.dofs.size() && k < w.dofs.size() && h.dofs[k] == w.dofs[k]) ++k;
+      return "channel '" + w.name + "': the model's DOFs are " + describe_dofs(h.dofs) + ", this encoder's layout '" +
+             want.name + "' has " + describe_dofs(w.dofs) + " (DOF " + std::to_string(k) + " differs)";
+    }
+  }
+  if (features.kind != FeatureKind::angles || features.frames != frames) {
+    return "the model takes " + std::string(feature_kind_name(features.kind)) + " features x " +
+           std::to_string(features.frames) + " frames, this encoder angles x " + std::to_string(frames) + " frames";
+  }
+  // Bit for bit (-0 is not 0), so that the encoder re-serializes the file's exact bytes.
+  for (std::size_t c = 0; c < want.channels.size(); ++c) {
+    const ChannelSpecRt& h = have.channels[c];
+    const ChannelSpecRt& w = want.channels[c];
+    bool same = h.joints == w.joints && h.velocity_weights.size() == w.velocity_weights.size();
+    for (std::size_t k = 0; same && k < w.velocity_weights.size(); ++k) {
+      same = std::bit_cast<std::uint32_t>(h.velocity_weights[k]) == std::bit_cast<std::uint32_t>(w.velocity_weights[k]);
+    }
+    if (!same) return "channel '" + w.name + "': the model's velocity weights or joints differ from this encoder's layout's";
+  }
+  return {};
+}
+
+template <ModelEncoder E>
+std::string serialize_encoder_v3(const E& encoder) {
+  using Ls = typename E::LayersType;
+  Model m(make_layout_spec<typename E::LayoutType>(),
+          FeatureSpec{FeatureKind::angles, static_cast<std::uint32_t>(E::kFrames)},
+          std::vector<std::size_t>(Ls::values.begin(), Ls::values.end()));
+  for (std::size_t c = 0; c < E::kChannels; ++c) {
+    m.set_channel(c, encoder.standardizer(c), static_cast<const RbmStack&>(encoder.stack(c)));
+  }
+  m.set_options(encoder.options());
+  m.set_trained(encoder.trained());
+  m.set_format_version(encoder.format_version());
+  return serialize_model(m);
+}
+
+template <ModelEncoder E>
+E parse_encoder_v3(std::string_view bytes, const std::string& file) {
+  const Model m = parse_model_bytes(bytes, file);
+  using Ls = typename E::LayersType;
+  const std::string why =
+      input_mismatch(m.layout(), m.features(), make_layout_spec<typename E::LayoutType>(),
+                     static_cast<std::uint32_t>(E::kFrames));
+  if (!why.empty()) throw format_error(file, why);
+  if (m.layers() != std::vector<std::size_t>(Ls::values.begin(), Ls::values.end())) {
+    throw format_error(file, "model has layers " + m.layers_string() + ", this encoder expects " + Ls::to_string() +
+                                 " (for layout '" + m.layout().name + "')");
+  }
+  E encoder;
+  for (std::size_t c = 0; c < E::kChannels; ++c) {
+    encoder.standardizer(c) = m.standardizer(c);
+    static_cast<RbmStack&>(encoder.stack(c)) = m.stack(c);
+  }
+  encoder.set_options(m.options());
+  encoder.set_trained(m.trained());
+  encoder.set_format_version(m.format_version());
+  return encoder;
+}
+
+}  // namespace detail
 
 inline std::uint32_t model_fingerprint(const Model& m) {
   const std::string bytes = serialize_model(m);

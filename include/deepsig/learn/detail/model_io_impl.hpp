@@ -151,6 +151,12 @@ void read_rbm(BinaryReader& r, Rbm<V>& rbm, const std::string& where) {
 }
 
 
+// Formats 2 and 3 (the run-time Model's fields), defined in learn/detail/model_impl.hpp.
+template <ModelEncoder E>
+std::string serialize_encoder_v3(const E& encoder);
+template <ModelEncoder E>
+E parse_encoder_v3(std::string_view bytes, const std::string& file);
+
 }  // namespace detail
 
 template <ModelEncoder E>
@@ -160,6 +166,7 @@ std::string describe_model_shape() {
 
 template <ModelEncoder E>
 std::string serialize_model(const E& encoder) {
+  if (encoder.format_version() != kModelFormatVersion) return detail::serialize_encoder_v3(encoder);
   const detail::ModelShape shape = detail::shape_of<E>();
   BinaryWriter w;
   put_file_header(w, kModelMagic, kModelFormatVersion);
@@ -191,16 +198,16 @@ std::string serialize_model(const E& encoder) {
 template <ModelEncoder E>
 E parse_model(std::string_view bytes, const std::string& file) {
   BinaryReader r(bytes, file);
+  bool v1 = true;
   (void)read_file_header(r, bytes, kModelMagic, "model", [&](std::uint32_t version) {
-    if (version == kModelFormatVersion + 1) {
-      r.fail(8, "a format version 2 model (a run-time deepsig::Model with its layout and features): load it with "
-                "deepsig::read_model or deepsig::parse_model_bytes (learn/model.hpp)");
-    }
-    if (version != kModelFormatVersion) {
-      r.fail(8, "unsupported model format version " + std::to_string(version) + " (this build reads version " +
-                    std::to_string(kModelFormatVersion) + ")");
+    if (version == 2 || version == kModelFormatVersion3) {
+      v1 = false;
+    } else if (version != kModelFormatVersion) {
+      r.fail(8, "unsupported model format version " + std::to_string(version) + " (this build reads versions 1 to " +
+                    std::to_string(kModelFormatVersion3) + ")");
     }
   });
+  if (!v1) return detail::parse_encoder_v3<E>(bytes, file);
   std::size_t at = r.position();
 
   detail::ModelShape shape;
@@ -225,6 +232,8 @@ E parse_model(std::string_view bytes, const std::string& file) {
 
   E encoder;  // sized by its type; the shape check above guarantees the file matches
   encoder.set_options(options);
+  encoder.set_format_version(kModelFormatVersion);
+  encoder.set_trained(true);  // version 1 does not say; such files were written after training
   for (std::size_t c = 0; c < E::kChannels; ++c) {
     const std::string channel = "channel " + std::to_string(c) + " ('" +
                                 std::string(E::LayoutType::channels[c].name) + "')";

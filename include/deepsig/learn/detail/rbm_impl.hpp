@@ -11,6 +11,7 @@
 #include <string>
 
 #include "deepsig/learn/rbm.hpp"
+#include "deepsig/math/detail/ks_dispatch.hpp"
 
 DEEPSIG_BEGIN_NAMESPACE
 
@@ -111,11 +112,27 @@ struct CdWeightTarget {
 // divided by n). With `packed` (train()), the products use W packed there, which must be current;
 // without, the products pack W themselves, so a direct cd_gradient call allocates nothing beyond
 // the GEMM's reused per-thread scratch. Same bits either way.
-template <VisibleUnits V>
-double cd_step(const Rbm<V>& rbm, MatrixView<const float> batch, std::uint32_t k, Rng& rng, RbmWorkspace& work,
-               std::span<float> visible_sum, std::span<float> hidden_sum, CdWeightTarget target, unsigned threads,
-               CdPackedWeights* packed);
 
+}  // namespace detail
+DEEPSIG_END_NAMESPACE
+
+// cd_step and the element-wise passes, once per kernel set (rbm_kernels.hpp).
+#define DEEPSIG_KS_FILE_ "deepsig/learn/detail/rbm_kernels.hpp"
+#include "deepsig/math/detail/ks_each.hpp"
+#undef DEEPSIG_KS_FILE_
+
+DEEPSIG_BEGIN_NAMESPACE
+namespace detail {
+// cd_step with the kernel set `ks`.
+template <VisibleUnits V>
+double cd_step(KernelSet ks, const Rbm<V>& rbm, MatrixView<const float> batch, std::uint32_t k, Rng& rng, RbmWorkspace& work,
+               std::span<float> visible_sum, std::span<float> hidden_sum, CdWeightTarget target, GemmOptions gemm,
+               CdPackedWeights* packed) {
+  double err = 0.0;
+  DEEPSIG_KS_DISPATCH_(ks, ::deepsig::detail::rbm,
+                       err = K::cd_step<V>(rbm, batch, k, rng, work, visible_sum, hidden_sum, target, gemm, packed));
+  return err;
+}
 }  // namespace detail
 
 template <VisibleUnits V>
@@ -129,32 +146,31 @@ void Rbm<V>::initialize(Rng& rng, float stddev) {
 
 template <VisibleUnits V>
 void Rbm<V>::hidden_probabilities(MatrixView<const float> v, MatrixView<float> out, unsigned threads) const {
-  DEEPSIG_ASSERT(v.cols() == visible() && out.cols() == hidden() && v.rows() == out.rows());
-  gemm_nn<float>(v, weights_.view(), out, 1.0f, 0.0f, GemmOptions{threads});
-  for (std::size_t r = 0; r < out.rows(); ++r) {
-    const auto row = out.row(r);
-    for (std::size_t j = 0; j < row.size(); ++j) row[j] = sigmoid(row[j] + hidden_bias_[j]);
-  }
+  detail::check_rbm_io("hidden_probabilities", v.rows(), v.cols(), visible(), out.rows(), out.cols(), hidden());
+  const KernelSet ks = active_kernel_set();
+  detail::gemm::product<float>(ks, v, detail::gemm::Op::n, weights_.view(), detail::gemm::Op::n, out, 1.0f, 0.0f,
+                               GemmOptions{threads});
+  DEEPSIG_KS_DISPATCH_(ks, ::deepsig::detail::rbm, K::add_bias_sigmoid(out, hidden_bias_.data()));
 }
 
 template <VisibleUnits V>
 void Rbm<V>::hidden_probabilities(MatrixView<const float> v, const PackedMatrix<float>& w,
                                   MatrixView<float> out) const {
-  DEEPSIG_ASSERT(v.cols() == visible() && out.cols() == hidden() && v.rows() == out.rows());
-  DEEPSIG_ASSERT(w.rows() == visible() && w.cols() == hidden());
-  gemm_nn<float>(v, w, out, 1.0f, 0.0f);
-  for (std::size_t r = 0; r < out.rows(); ++r) {
-    const auto row = out.row(r);
-    for (std::size_t j = 0; j < row.size(); ++j) row[j] = sigmoid(row[j] + hidden_bias_[j]);
-  }
+  detail::check_rbm_io("hidden_probabilities", v.rows(), v.cols(), visible(), out.rows(), out.cols(), hidden());
+  detail::check_rbm_io("hidden_probabilities (packed weights)", w.rows(), w.cols(), hidden(), visible(), hidden(), hidden());
+  const KernelSet ks = active_kernel_set();
+  detail::gemm::packed_product<float>(ks, v, detail::gemm::Op::n, w, out, 1.0f, 0.0f, GemmOptions{});
+  DEEPSIG_KS_DISPATCH_(ks, ::deepsig::detail::rbm, K::add_bias_sigmoid(out, hidden_bias_.data()));
 }
 
 template <VisibleUnits V>
 void Rbm<V>::visible_means(MatrixView<const float> h, MatrixView<float> out, unsigned threads) const {
-  DEEPSIG_ASSERT(h.cols() == hidden() && out.cols() == visible() && h.rows() == out.rows());
-  gemm_nt<float>(h, weights_.view(), out, 1.0f, 0.0f, GemmOptions{threads});
-  add_row_vector(out, std::span<const float>(visible_bias_));
-  V::activate(out);
+  detail::check_rbm_io("visible_means", h.rows(), h.cols(), hidden(), out.rows(), out.cols(), visible());
+  const KernelSet ks = active_kernel_set();
+  detail::gemm::product<float>(ks, h, detail::gemm::Op::n, weights_.view(), detail::gemm::Op::t, out, 1.0f, 0.0f,
+                               GemmOptions{threads});
+  DEEPSIG_KS_DISPATCH_(ks, ::deepsig::detail::rbm,
+                       K::template add_bias_activate<V>(out, std::span<const float>(visible_bias_)));
 }
 
 template <VisibleUnits V>
@@ -167,7 +183,7 @@ void Rbm<V>::encode(MatrixView<const float> v, MatrixView<float> out, unsigned t
 
 template <VisibleUnits V>
 double Rbm<V>::free_energy(std::span<const float> v) const {
-  DEEPSIG_ASSERT(v.size() == visible());
+  detail::check_rbm_input("free_energy", v.size(), visible());
   double f = V::free_energy_term(v, visible_bias_);
   for (std::size_t j = 0; j < hidden(); ++j) {
     double x = hidden_bias_[j];
@@ -200,7 +216,7 @@ template <VisibleUnits V>
 double Rbm<V>::log_likelihood(MatrixView<const float> data) const
   requires(V::binary)
 {
-  DEEPSIG_ASSERT(data.cols() == visible());
+  detail::check_rbm_input("log_likelihood", data.cols(), visible());
   if (data.rows() == 0) return 0.0;
   const double log_z = log_partition();
   double sum = 0.0;
@@ -210,7 +226,7 @@ double Rbm<V>::log_likelihood(MatrixView<const float> data) const
 
 template <VisibleUnits V>
 double Rbm<V>::reconstruction_error(MatrixView<const float> data, unsigned threads) const {
-  DEEPSIG_ASSERT(data.cols() == visible());
+  detail::check_rbm_input("reconstruction_error", data.cols(), visible());
   if (data.rows() == 0 || visible() == 0) return 0.0;
   Matrix<float> h(data.rows(), hidden());
   Matrix<float> v(data.rows(), visible());
@@ -229,102 +245,13 @@ double Rbm<V>::reconstruction_error(MatrixView<const float> data, unsigned threa
 template <VisibleUnits V>
 double Rbm<V>::cd_gradient(MatrixView<const float> batch, std::uint32_t k, Rng& rng, RbmWorkspace& work,
                            RbmGradient& grad, unsigned threads) const {
-  DEEPSIG_ASSERT(batch.rows() > 0);  // cd_step checks the shapes
+  detail::check_rbm_cd_gradient(batch, k, work, grad, visible(), hidden());
   const float inv_n = 1.0f / static_cast<float>(batch.rows());
-  const double err = detail::cd_step(*this, batch, k, rng, work, std::span<float>(grad.visible_bias),
+  const double err = detail::cd_step(active_kernel_set(), *this, batch, k, rng, work, std::span<float>(grad.visible_bias),
                                      std::span<float>(grad.hidden_bias),
-                                     detail::CdWeightTarget{grad.weights.view(), inv_n, 0.0f}, threads, nullptr);
+                                     detail::CdWeightTarget{grad.weights.view(), inv_n, 0.0f}, GemmOptions{threads}, nullptr);
   for (float& g : grad.visible_bias) g *= inv_n;
   for (float& g : grad.hidden_bias) g *= inv_n;
-  return err;
-}
-
-template <VisibleUnits V>
-double detail::cd_step(const Rbm<V>& rbm, MatrixView<const float> batch, std::uint32_t k, Rng& rng,
-                       RbmWorkspace& work, std::span<float> visible_sum, std::span<float> hidden_sum,
-                       CdWeightTarget target, unsigned threads, CdPackedWeights* packed) {
-  const std::size_t n = batch.rows(), nv = rbm.visible(), nh = rbm.hidden();
-  DEEPSIG_ASSERT(batch.cols() == nv && 2 * n <= work.visible.rows() && n > 0 && k >= 1);
-  DEEPSIG_ASSERT(target.dst.rows() == nv && target.dst.cols() == nh);
-  DEEPSIG_ASSERT(visible_sum.size() == nv && hidden_sum.size() == nh && work.squared_error.size() == nv);
-  const MatrixView<float> v0 = work.visible.view().rows_range(0, n);
-  const MatrixView<float> vk = work.visible.view().rows_range(n, n);
-  const MatrixView<float> p0 = work.hidden.view().rows_range(0, n);
-  const MatrixView<float> pk = work.hidden.view().rows_range(n, n);
-  const MatrixView<float> h = work.h.view().rows_range(0, n);
-  const GemmOptions gemm{threads};
-  const float* const a = rbm.visible_bias().data();
-  const float* const b = rbm.hidden_bias().data();
-  if (batch.data() != v0.data() || batch.stride() != v0.stride()) copy<float>(batch, v0);
-  // out = v W (pre-activations; the callers add b and apply the sigmoid in their own pass).
-  auto times_w = [&](MatrixView<const float> v, MatrixView<float> out) {
-    if (packed != nullptr)
-      gemm_nn<float>(v, packed->w, out, 1.0f, 0.0f, gemm);
-    else
-      gemm_nn<float>(v, rbm.weights(), out, 1.0f, 0.0f, gemm);
-  };
-  LaneRng lanes(rng);
-  // p = sigmoid(x + b) in place for every row of x, and the sampled states into h, row by row
-  // while the row is in L1.
-  auto probabilities_and_states = [&](MatrixView<float> x) {
-    for (std::size_t r = 0; r < n; ++r) {
-      float* const row = x.row(r).data();
-      for (std::size_t j = 0; j < nh; ++j) row[j] = sigmoid(row[j] + b[j]);
-      BernoulliUnits::sample_from(x.rows_range(r, 1), h.rows_range(r, 1), lanes);
-    }
-  };
-  // Per-unit accumulators keep the statistics loops element-wise (vectorizable) instead of one
-  // serial sum.
-  float* const gv = visible_sum.data();
-  float* const gh = hidden_sum.data();
-  float* const se = work.squared_error.data();
-  std::fill(gv, gv + nv, 0.0f);
-  std::fill(gh, gh + nh, 0.0f);
-  std::fill(se, se + nv, 0.0f);
-
-  // Positive phase: probabilities for the statistics, sampled states to drive the chain
-  // (Hinton's guide, sections 3.1-3.3).
-  times_w(v0, p0);
-  probabilities_and_states(p0);
-  for (std::uint32_t step = 1; step <= k; ++step) {
-    if (packed != nullptr)
-      gemm_nn<float>(h, packed->wt, vk, 1.0f, 0.0f, gemm);  // h W^T
-    else
-      gemm_nt<float>(h, rbm.weights(), vk, 1.0f, 0.0f, gemm);
-    // Reconstruction, row by row; after the last step the visible statistics and the squared
-    // error in the same pass.
-    for (std::size_t r = 0; r < n; ++r) {
-      float* const y = vk.row(r).data();
-      for (std::size_t i = 0; i < nv; ++i) y[i] += a[i];
-      V::reconstruct(vk.rows_range(r, 1), rng);
-      if (step == k) {
-        const float* const x = v0.row(r).data();
-        for (std::size_t i = 0; i < nv; ++i) {
-          const float d = x[i] - y[i];
-          gv[i] += d;
-          se[i] += d * d;
-        }
-      }
-    }
-    times_w(vk, pk);
-    if (step < k) probabilities_and_states(pk);
-  }
-  // Hidden statistics in the pass that finishes pk; pk is stored negated for the stacked
-  // product below.
-  for (std::size_t r = 0; r < n; ++r) {
-    const float* const q = p0.row(r).data();
-    float* const e = pk.row(r).data();
-    for (std::size_t j = 0; j < nh; ++j) {
-      const float p = sigmoid(e[j] + b[j]);
-      gh[j] += q[j] - p;
-      e[j] = -p;
-    }
-  }
-  // Weight statistics v0^T p0 - vk^T pk as one product [v0; vk]^T [p0; -pk].
-  gemm_tn<float>(work.visible.view().rows_range(0, 2 * n), work.hidden.view().rows_range(0, 2 * n), target.dst,
-                 target.alpha, target.beta, gemm);
-  double err = 0.0;
-  for (std::size_t i = 0; i < nv; ++i) err += se[i];
   return err;
 }
 
@@ -371,10 +298,17 @@ std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTra
   std::vector<float> visible_sum(nv), hidden_sum(nh);
   RbmGradient inc;
   inc.resize(nv, nh);
+  // One kernel set for the whole run (products, packing and element-wise passes).
+  const KernelSet ks = active_kernel_set();
+  // With threads > 1, workers owned by this call serve every product of the run (no thread
+  // start per product, scratch kept warm); they stop when train() returns.
+  std::optional<GemmWorkers> workers;
+  if (options.threads > 1) workers.emplace(options.threads);
+  const GemmOptions gemm{options.threads, workers ? &*workers : nullptr};
   detail::CdPackedWeights packed;  // kept current by the update pass below
   packed.w.pack(weights_.view());
   packed.wt.pack_transposed(weights_.view());
-  constexpr std::size_t kStrip = PackedMatrix<float>::panel_width();
+  const std::size_t kStrip = packed.w.panel_width();
   std::vector<std::uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0u);
 
@@ -393,8 +327,8 @@ std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTra
       // the decay term and W += inc follow in one pass. Biases are not decayed.
       const float step_rate = rate / static_cast<float>(rows);
       const double batch_err = detail::cd_step(
-          *this, v0, options.cd_k, rng, work, std::span<float>(visible_sum), std::span<float>(hidden_sum),
-          detail::CdWeightTarget{inc.weights.view(), step_rate, momentum}, options.threads, &packed);
+          ks, *this, v0, options.cd_k, rng, work, std::span<float>(visible_sum), std::span<float>(hidden_sum),
+          detail::CdWeightTarget{inc.weights.view(), step_rate, momentum}, gemm, &packed);
       if (!std::isfinite(batch_err)) {
         throw training_error(where + " diverged in epoch " + std::to_string(epoch + 1) +
                              ": reconstruction error is not finite (learning rate " +
@@ -404,26 +338,17 @@ std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTra
       const float rate_decay = rate * options.weight_decay;
       for (std::size_t first = 0; first < nv; first += kStrip) {
         const std::size_t count = (std::min)(kStrip, nv - first);
-        for (std::size_t i = first; i < first + count; ++i) {
-          float* const w = weights_.row(i).data();
-          float* const d = inc.weights.row(i).data();
-          for (std::size_t j = 0; j < nh; ++j) {
-            const float step = d[j] - rate_decay * w[j];
-            d[j] = step;
-            w[j] += step;
-          }
-        }
+        DEEPSIG_KS_DISPATCH_(ks, ::deepsig::detail::rbm,
+                             K::weight_step(weights_.view(), inc.weights.view(), first, count, rate_decay));
         packed.w.repack_rows(weights_.view(), first, count);
         packed.wt.repack_rows(weights_.view(), first, count);
       }
-      for (std::size_t i = 0; i < nv; ++i) {
-        inc.visible_bias[i] = momentum * inc.visible_bias[i] + step_rate * visible_sum[i];
-        visible_bias_[i] += inc.visible_bias[i];
-      }
-      for (std::size_t j = 0; j < nh; ++j) {
-        inc.hidden_bias[j] = momentum * inc.hidden_bias[j] + step_rate * hidden_sum[j];
-        hidden_bias_[j] += inc.hidden_bias[j];
-      }
+      DEEPSIG_KS_DISPATCH_(ks, ::deepsig::detail::rbm, {
+        K::bias_step(std::span<float>(inc.visible_bias), std::span<float>(visible_bias_),
+                     std::span<const float>(visible_sum), momentum, step_rate);
+        K::bias_step(std::span<float>(inc.hidden_bias), std::span<float>(hidden_bias_),
+                     std::span<const float>(hidden_sum), momentum, step_rate);
+      });
     }
 
     EpochStats stats;

@@ -22,13 +22,23 @@ DEEPSIG_BEGIN_NAMESPACE
 
 namespace detail {
 
-inline void check_motion_matches(const Skeleton& s, const Motion& m, const char* function) {
+inline void check_motion_matches(const Skeleton& s, const Motion& m) {
   if (m.dofs() != s.dof_count()) {
-    throw skeleton_error(std::string(function) + ": motion has " + std::to_string(m.dofs()) +
-                         " values per frame but skeleton '" + s.name() + "' has " +
-                         std::to_string(s.dof_count()) + " DOFs");
+    throw conversion_error("the motion has " + std::to_string(m.dofs()) + " values per frame but skeleton '" +
+                           s.name() + "' has " + std::to_string(s.dof_count()) + " DOFs");
   }
 }
+
+/// build_skeleton for a converted skeleton: what it rejects is reported as a conversion_error.
+inline Skeleton build_converted(const RawSkeleton& raw) {
+  try {
+    return build_skeleton(raw);
+  } catch (const skeleton_error& e) {
+    throw conversion_error(std::string("the converted skeleton is not valid: ") + e.what());
+  }
+}
+
+inline bool finite3(Vec3 v) noexcept { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 inline bool has_translation(const Joint& j) noexcept {
   for (const DofKind k : j.dof_kinds())
@@ -100,7 +110,7 @@ inline Axis missing_axis(Axis a, Axis b) noexcept {
 }  // namespace detail
 
 inline Clip asf_to_bvh(const Skeleton& asf, const Motion& m) {
-  detail::check_motion_matches(asf, m, "asf_to_bvh");
+  detail::check_motion_matches(asf, m);
   RawSkeleton raw;
   raw.name = asf.name();
   raw.format = SourceFormat::bvh;
@@ -127,7 +137,7 @@ inline Clip asf_to_bvh(const Skeleton& asf, const Motion& m) {
     raw.joints.push_back(std::move(r));
   }
   Clip out;
-  out.skeleton = build_skeleton(raw);
+  out.skeleton = detail::build_converted(raw);
   out.motion = Motion(m.frames(), out.skeleton.dof_count(), m.frame_time());
   constexpr std::array<Axis, 3> kZyx{Axis::z, Axis::y, Axis::x};
   std::vector<std::array<double, 3>> previous(asf.joint_count(), {0.0, 0.0, 0.0});
@@ -157,7 +167,7 @@ inline Clip asf_to_bvh(const Skeleton& asf, const Motion& m) {
 }
 
 inline Clip bvh_to_asf(const Skeleton& bvh, const Motion& m) {
-  detail::check_motion_matches(bvh, m, "bvh_to_asf");
+  detail::check_motion_matches(bvh, m);
   const std::size_t n = bvh.joint_count();
   const std::span<const Joint> joints = bvh.joints();
 
@@ -223,6 +233,11 @@ inline Clip bvh_to_asf(const Skeleton& bvh, const Motion& m) {
         mid.parent = new_index[p];
         mid.offset = detail::bone_end(parent);
         detail::set_bone(mid, j.offset - bone_p);
+        if (!detail::finite3(j.offset - bone_p) || !std::isfinite(mid.length)) {
+          throw conversion_error("joint '" + j.name + "' of skeleton '" + bvh.name() +
+                                     "' is too far from the end of its parent's bone: the distance overflows",
+                                 conversion_error::Side::source, k, conversion_error::Part::offset);
+        }
         attach = static_cast<std::int32_t>(raw.joints.size());
         raw.joints.push_back(std::move(mid));
       }
@@ -232,13 +247,23 @@ inline Clip bvh_to_asf(const Skeleton& bvh, const Motion& m) {
       r.name = j.end_site ? host.name + "_end" : j.name;
       if (j.end_site) r.axis_degrees = Vec3{};
     }
-    if (!j.end_site && k != 0 && primary[k]) detail::set_bone(r, joints[*primary[k]].offset);
+    if (!j.end_site && k != 0 && primary[k]) {
+      detail::set_bone(r, joints[*primary[k]].offset);
+      if (!std::isfinite(r.length)) {
+        const Joint& child = joints[*primary[k]];
+        throw conversion_error("the bone of joint '" + j.name + "' of skeleton '" + bvh.name() + "', up to " +
+                                   (child.end_site ? std::string("its end site") : "joint '" + child.name + "'") +
+                                   ", is too long: its length overflows",
+                               conversion_error::Side::source, *primary[k], conversion_error::Part::offset);
+      }
+    }
 
     // DOFs: translations (root only) in their order, then rotations reversed so that the
     // first-applied-first reading gives the same matrix M as BVH's matrix order.
     if (j.parent >= 0 && detail::has_translation(j)) {
-      throw skeleton_error("bvh_to_asf: skeleton '" + bvh.name() + "': joint '" + j.name +
-                           "' has position channels, which ASF allows only on the root");
+      throw conversion_error("joint '" + j.name + "' of skeleton '" + bvh.name() +
+                                 "' has position channels, which ASF allows only on the root",
+                             conversion_error::Side::source, k, conversion_error::Part::channels);
     }
     std::vector<std::uint8_t> order;
     for (std::uint8_t d = 0; d < j.dof_count; ++d)
@@ -272,7 +297,7 @@ inline Clip bvh_to_asf(const Skeleton& bvh, const Motion& m) {
   }
 
   Clip out;
-  out.skeleton = build_skeleton(raw);
+  out.skeleton = detail::build_converted(raw);
   DEEPSIG_ASSERT(out.skeleton.dof_count() == source_dof.size());
   out.motion = Motion(m.frames(), source_dof.size(), m.frame_time());
   for (std::size_t f = 0; f < m.frames(); ++f) {
@@ -285,7 +310,7 @@ inline Clip bvh_to_asf(const Skeleton& bvh, const Motion& m) {
 
 inline Motion transfer_motion(const Skeleton& from, const Motion& m, const Skeleton& to,
                               TransferReport* report) {
-  detail::check_motion_matches(from, m, "transfer_motion");
+  detail::check_motion_matches(from, m);
   // Each joint of `to` with DOFs takes its motion from the joint of `from` with its name (the
   // roots from each other).
   std::vector<std::size_t> source(to.joint_count(), 0);
@@ -295,8 +320,9 @@ inline Motion transfer_motion(const Skeleton& from, const Motion& m, const Skele
     if (i == 0) continue;
     const auto k = from.find_joint(t.name);
     if (!k) {
-      throw skeleton_error("transfer_motion: joint '" + t.name + "' of skeleton '" + to.name() +
-                           "' has DOFs but skeleton '" + from.name() + "' has no joint of that name");
+      throw conversion_error("joint '" + t.name + "' of skeleton '" + to.name() + "' has DOFs but skeleton '" +
+                                 from.name() + "' has no joint of that name",
+                             conversion_error::Side::target, i, conversion_error::Part::joint);
     }
     source[i] = *k;
   }
@@ -327,6 +353,11 @@ inline Motion transfer_motion(const Skeleton& from, const Motion& m, const Skele
       const Joint& s = from.joint(source[i]);
       // Translation: offset + translation is the same in both skeletons.
       const Vec3 pos = s.offset + local_translation(s, src) - t.offset;
+      if (!detail::finite3(pos)) {
+        throw conversion_error("frame " + std::to_string(f + 1) + ": the position of joint '" + s.name +
+                                   "' of skeleton '" + from.name() + "' overflows in skeleton '" + to.name() + "'",
+                               conversion_error::Side::source, source[i], conversion_error::Part::channels);
+      }
       for (std::uint8_t d = 0; d < t.dof_count; ++d)
         if (!is_rotation(t.dofs[d])) dst[t.first_dof + d] = pos[static_cast<int>(dof_axis(t.dofs[d]))];
       if (t.rotation_count == 0) continue;

@@ -1,0 +1,37 @@
+// What `deepsig query` and `deepsig match` share: the database-model check, the distance options
+// from --channels/--weights, and turning a motion file into its segments' signatures.
+#pragma once
+
+#include "cli.hpp"
+
+#include <deepsig/index/match.hpp>
+#include <deepsig/viz/svg.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace cli {
+
+int cmd_match(const Args& a);
+
+/// input_error unless `db` was indexed with `model` (fingerprint, layout and signature shape).
+void check_database_model(const deepsig::MotionDatabase& db, const deepsig::Model& model, const std::string& db_path,
+                          const std::string& model_path);
+
+/// --channels NAME,... and --weights W,... as a channel mask and eq. 5 weights.
+deepsig::QueryOptions parse_distance_options(const Args& a, const deepsig::Model& model);
+
+/// A motion file cut into segments (--frames A:B when allowed, else --segments, default auto;
+/// the whole clip when cutting finds none) and encoded: ranges.size() signatures of
+/// model.words_per_signature() words each.
+struct EncodedFile {
+  Loaded loaded;
+  std::vector<deepsig::FrameRange> ranges;
+  std::vector<std::uint32_t> signatures;
+};
+EncodedFile encode_file(const Args& a, const std::string& file, const deepsig::Model& model, bool allow_frames);
+
+std::string hex32(std::uint32_t v);
+
+}  // namespace cli
