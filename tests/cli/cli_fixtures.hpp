@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -60,6 +61,35 @@ inline std::string quoted(const fs::path& p) {
 }
 
 inline std::string sample(const std::string& rel) { return quoted(fs::path(DEEPSIG_SAMPLE_DIR) / rel); }
+
+/// A model and a database of the sample CMU clips, trained and indexed once per test process
+/// (ctest runs every test in its own process, in parallel, so each trains its own, in its own
+/// folder named after `name` and the process id). 10 epochs + 2 of fine-tuning: the pipeline,
+/// not the quality; fewer epochs give every segment the same signature, which would let tests
+/// pass with a broken encoder (RetrievalCli.EverySegmentFindsItselfFirst checks the codes differ).
+struct TrainedSample {
+  fs::path dir;
+  std::string model, db;  // quoted paths
+};
+
+inline TrainedSample train_sample(const std::string& name) {
+  TrainedSample x;
+  x.dir = tmp_dir(name + "-" + std::to_string(::getpid()));
+  x.model = quoted(x.dir / "m.dsm");
+  x.db = quoted(x.dir / "m.dsdb");
+  CliResult r = run_cli("train " + sample("cmu/amc") + " --epochs 10 --finetune 2 --seed 3 -o " + x.model, x.dir);
+  EXPECT_EQ(r.status, 0) << r.err;
+  r = run_cli("index --model " + x.model + " " + sample("cmu/amc") + " -o " + x.db, x.dir);
+  EXPECT_EQ(r.status, 0) << r.err;
+  return x;
+}
+
+/// How often `what` occurs in `s`.
+inline std::size_t count(const std::string& s, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t at = s.find(what); at != std::string::npos; at = s.find(what, at + 1)) ++n;
+  return n;
+}
 
 }  // namespace cli_test
 

@@ -34,12 +34,6 @@ void put(const fs::path& p, const std::string& bytes) {
   out << bytes;
 }
 
-std::size_t count_of(const std::string& text, const std::string& what) {
-  std::size_t n = 0;
-  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
-  return n;
-}
-
 unsigned mode_of(const fs::path& p) {
   struct stat st {};
   return ::stat(p.c_str(), &st) == 0 ? static_cast<unsigned>(st.st_mode & 07777) : 0u;
@@ -133,7 +127,7 @@ TEST(CliFiles, InfoRefusesDevicesFifosAndFoldersWithOneLineEach) {
   EXPECT_NE(r.err.find("zero.bvh: error: cannot read a character device"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("pipe.bvh: error: cannot read a FIFO"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("folder.bvh: error: cannot read a folder"), std::string::npos) << r.err;
-  EXPECT_EQ(count_of(r.err, "\n"), 3u) << r.err;
+  EXPECT_EQ(count(r.err, "\n"), 3u) << r.err;
   EXPECT_NE(r.out.find("01_01.bvh: bvh"), std::string::npos) << r.out;  // the good file is still described
 }
 
@@ -156,7 +150,7 @@ TEST(CliFiles, ABadAsfIsReportedOnceAndEachSkippedAmcIsNamed) {
                                   quoted(dir / "b.amc") + " " + sample("cmu/bvh/01_01.bvh"),
                               dir);
   EXPECT_EQ(r.status, 2);
-  EXPECT_EQ(count_of(r.err, "bad.asf:"), 1u) << r.err;
+  EXPECT_EQ(count(r.err, "bad.asf:"), 1u) << r.err;
   EXPECT_NE(r.err.find("a.amc: error: skipped: its skeleton"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("b.amc: error: skipped: its skeleton"), std::string::npos) << r.err;
   EXPECT_NE(r.out.find("01_01.bvh: bvh"), std::string::npos) << r.out;
@@ -229,7 +223,7 @@ TEST(CliFiles, ConvertThatCannotWriteTheAmcLeavesTheAsfAsItWas) {
   EXPECT_NE(r.err.find("out.amc: error: cannot replace: Is a directory (no file was replaced)"), std::string::npos)
       << r.err;
   EXPECT_EQ(slurp(dir / "out.asf"), original);
-  EXPECT_EQ(count_of(r.err, "\n"), 1u) << r.err;
+  EXPECT_EQ(count(r.err, "\n"), 1u) << r.err;
 }
 
 // A full disk (here a file size limit, write() failing with EFBIG) while writing the AMC:

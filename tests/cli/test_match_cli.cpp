@@ -15,31 +15,13 @@ using namespace cli_test;
 
 namespace {
 
-struct Trained {
-  fs::path dir;
-  std::string model, db;
-};
+using Trained = TrainedSample;
 
 const Trained& trained() {
-  static const Trained t = [] {
-    Trained x;
-    x.dir = tmp_dir("match-" + std::to_string(::getpid()));
-    x.model = quoted(x.dir / "m.dsm");
-    x.db = quoted(x.dir / "m.dsdb");
-    CliResult r = run_cli("train " + sample("cmu/amc") + " --epochs 10 --finetune 2 --seed 3 -o " + x.model, x.dir);
-    EXPECT_EQ(r.status, 0) << r.err;
-    r = run_cli("index --model " + x.model + " " + sample("cmu/amc") + " -o " + x.db, x.dir);
-    EXPECT_EQ(r.status, 0) << r.err;
-    return x;
-  }();
+  static const Trained t = train_sample("match");
   return t;
 }
 
-std::size_t count(const std::string& s, const std::string& what) {
-  std::size_t n = 0;
-  for (std::size_t at = s.find(what); at != std::string::npos; at = s.find(what, at + 1)) ++n;
-  return n;
-}
 
 /// The text of the first results entry (from `{"rank": 1` to the end of its pairs).
 std::string first_result(const std::string& json) {

@@ -14,27 +14,11 @@ using namespace cli_test;
 
 namespace {
 
-// One model and database of the sample CMU clips (10 epochs + 2 of fine-tuning: the pipeline,
-// not the quality; fewer epochs give every segment the same signature, which would let these
-// tests pass with a broken encoder, so EverySegmentFindsItselfFirst checks the codes differ).
-struct Trained {
-  fs::path dir;
-  std::string model, db;
-};
+// One model and database of the sample CMU clips (cli_fixtures.hpp, train_sample).
+using Trained = TrainedSample;
 
 const Trained& trained() {
-  static const Trained t = [] {
-    Trained x;
-    // ctest runs every test of this file in its own process, in parallel: each trains its own.
-    x.dir = tmp_dir("retrieval-" + std::to_string(::getpid()));
-    x.model = quoted(x.dir / "m.dsm");
-    x.db = quoted(x.dir / "m.dsdb");
-    CliResult r = run_cli("train " + sample("cmu/amc") + " --epochs 10 --finetune 2 --seed 3 -o " + x.model, x.dir);
-    EXPECT_EQ(r.status, 0) << r.err;
-    r = run_cli("index --model " + x.model + " " + sample("cmu/amc") + " -o " + x.db, x.dir);
-    EXPECT_EQ(r.status, 0) << r.err;
-    return x;
-  }();
+  static const Trained t = train_sample("retrieval");
   return t;
 }
 
@@ -46,11 +30,6 @@ double number_after(const std::string& s, const std::string& key, std::size_t fr
   return std::strtod(s.c_str() + at + key.size(), nullptr);
 }
 
-std::size_t count(const std::string& s, const std::string& what) {
-  std::size_t n = 0;
-  for (std::size_t at = s.find(what); at != std::string::npos; at = s.find(what, at + 1)) ++n;
-  return n;
-}
 
 }  // namespace
 
