@@ -18,5 +18,10 @@ set -x
 "$deepsig" index --model out/sample.dsm data/cmu/amc data/hdm05/amc -o out/sample.dsdb
 "$deepsig" info out/sample.dsm out/sample.dsdb
 # A walk of subject 16: which segments of the database move like its segment at frames 121-240?
-"$deepsig" query --db out/sample.dsdb --model out/sample.dsm data/cmu/amc/16_15.amc --frames 121:240 -k 7
+"$deepsig" query --db out/sample.dsdb --model out/sample.dsm data/cmu/amc/16_15.amc --frames 121:240 -k 7 \
+  --svg out/query.svg
+# The whole walk as a sequence of segments: which other clips contain the best-matching run?
+"$deepsig" match --db out/sample.dsdb --model out/sample.dsm data/cmu/amc/16_15.amc -k 3 --exclude-self
+# Do Hamming distances of signatures follow the DTW distances of the motions? (and pictures)
+"$deepsig" eval correlation --model out/sample.dsm data/cmu/amc --svg out/correlation.svg
 "$deepsig" convert data/cmu/amc/02_01.amc out/02_01.bvh

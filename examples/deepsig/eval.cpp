@@ -443,6 +443,7 @@ int eval_correlation(const Args& a, const std::vector<std::string>& data) {
     for (std::size_t c = 0, at = 0; c < corpus.clips.size(); ++c)
       for (std::size_t k = 0; k < corpus.clips[c].segments.size() && at < total; ++k) clip_of[at++] = c;
     deepsig::MatrixSvgOptions mo;
+    mo.cell = (std::max)(std::size_t{2}, (std::min)(std::size_t{10}, 400 / shown));
     for (std::size_t i = 0; i < shown; ++i) mo.labels.push_back(static_cast<int>(clip_of[pick[i]]));
     mo.title = "Hamming distance of the signatures, " + std::to_string(shown) + " segments (dark = near)";
     const fs::path hp(*svg);
