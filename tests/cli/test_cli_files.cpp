@@ -112,6 +112,20 @@ constexpr const char* kNoFramesBvh =
 
 }  // namespace
 
+// AddressSanitizer reserves terabytes of address space for its shadow memory, so a build with
+// it cannot run under `ulimit -v`; such builds cap CPU time instead.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr const char* kReaderCap = "ulimit -t 60";
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr const char* kReaderCap = "ulimit -t 60";
+#else
+constexpr const char* kReaderCap = "ulimit -v 4000000";
+#endif
+#else
+constexpr const char* kReaderCap = "ulimit -v 4000000";
+#endif
+
 // /dev/zero (through a link), a FIFO and a folder are refused at once with one line each; the
 // virtual memory cap makes a reader without the check fail quickly instead of eating RAM.
 TEST(CliFiles, InfoRefusesDevicesFifosAndFoldersWithOneLineEach) {
@@ -119,7 +133,7 @@ TEST(CliFiles, InfoRefusesDevicesFifosAndFoldersWithOneLineEach) {
   fs::create_symlink("/dev/zero", dir / "zero.bvh");
   ASSERT_EQ(mkfifo((dir / "pipe.bvh").c_str(), 0600), 0);
   fs::create_directory(dir / "folder.bvh");
-  const CliResult r = run_shell("ulimit -v 4000000", "info " + quoted(dir / "zero.bvh") + " " +
+  const CliResult r = run_shell(kReaderCap, "info " + quoted(dir / "zero.bvh") + " " +
                                                           quoted(dir / "pipe.bvh") + " " + quoted(dir / "folder.bvh") +
                                                           " " + sample("cmu/bvh/01_01.bvh"),
                                 dir);

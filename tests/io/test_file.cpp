@@ -261,9 +261,10 @@ TEST(WriteFilesAtomic, FullDiskOnTheSecondFileReplacesNeither) {
   put(dir / "o.asf", "old skeleton");
   put(dir / "o.amc", "old motion");
   std::string m;
+  const std::string motion(1000, 'm');  // outlives the FileWrite that views it
   {
     const FileSizeLimit limit(64);
-    const std::vector<FileWrite> files{{dir / "o.asf", "new skeleton"}, {dir / "o.amc", std::string(1000, 'm')}};
+    const std::vector<FileWrite> files{{dir / "o.asf", "new skeleton"}, {dir / "o.amc", motion}};
     m = io_error_of([&] { write_files_atomic(files); });
   }
   EXPECT_NE(m.find("o.amc: error: write failed: File too large"), std::string::npos) << m;
