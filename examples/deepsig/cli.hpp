@@ -61,6 +61,8 @@ std::size_t utf8_sequence_length(std::string_view s, std::size_t i);
 /// `v` for JSON: printf's %.*g with `precision` digits, or `null` when v is NaN or infinite
 /// (JSON has no such numbers; printf would print `inf`).
 std::string json_number(double v, int precision = 6);
+/// `v` as 8 lower-case hex digits (model fingerprints, signature words).
+std::string hex32(std::uint32_t v);
 std::string lower_extension(const fs::path& p);
 
 struct Loaded {

@@ -184,6 +184,12 @@ std::string json_number(double v, int precision) {
   return buf;
 }
 
+std::string hex32(std::uint32_t v) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%08x", static_cast<unsigned>(v));
+  return buf;
+}
+
 std::string lower_extension(const fs::path& p) {
   std::string e = p.extension().string();
   if (!e.empty() && e[0] == '.') e.erase(0, 1);

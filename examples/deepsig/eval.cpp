@@ -22,7 +22,8 @@ namespace {
 // The column names of a TSV's header line.
 std::vector<std::string> tsv_columns(const fs::path& path) {
   const std::string text = deepsig::read_file(path);
-  std::size_t start = text.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0;
+  // The readers' own start (skips a UTF-8 byte order mark, refuses UTF-16 with a clear error).
+  const std::size_t start = deepsig::text_start(text, path.string());
   const std::size_t end = text.find_first_of("\r\n", start);
   const std::string header = text.substr(start, end == std::string::npos ? std::string::npos : end - start);
   std::vector<std::string> cols;

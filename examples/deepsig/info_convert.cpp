@@ -30,12 +30,6 @@ std::string magic_of(const fs::path& p) {
   return n == 8 ? std::string(buf, 8) : std::string();
 }
 
-std::string hex32(std::uint32_t v) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "%08x", static_cast<unsigned>(v));
-  return buf;
-}
-
 std::string channel_list(const deepsig::Model& m) {
   std::string s;
   for (std::size_t c = 0; c < m.channels(); ++c) {

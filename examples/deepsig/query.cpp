@@ -39,12 +39,6 @@ deepsig::FrameRange parse_frames(const std::string& s, std::size_t frames, const
 
 }  // namespace
 
-std::string hex32(std::uint32_t v) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "%08x", static_cast<unsigned>(v));
-  return buf;
-}
-
 void check_database_model(const deepsig::MotionDatabase& db, const deepsig::Model& model, const std::string& db_path,
                           const std::string& model_path) {
   const std::uint32_t fp = deepsig::model_fingerprint(model);
@@ -141,9 +135,12 @@ int cmd_query(const Args& a) {
 
   std::string out_json = "{\"file\": " + json_string(file) + ", \"queries\": [";
   std::string all_results;
+  std::vector<std::vector<deepsig::Neighbor>> all_hits;  // per query segment, reused by --svg
+  all_hits.reserve(ranges.size());
   for (std::size_t s = 0; s < ranges.size(); ++s) {
     const std::span<const std::uint32_t> query(sigs.data() + s * words, words);
-    const std::vector<deepsig::Neighbor> hits = use_radius ? db.radius(query, radius, q) : db.knn(query, k, q);
+    all_hits.push_back(use_radius ? db.radius(query, radius, q) : db.knn(query, k, q));
+    const std::vector<deepsig::Neighbor>& hits = all_hits.back();
     const std::size_t shown = use_radius && a.value("k") ? (std::min)(hits.size(), k) : hits.size();
     if (json) {
       out_json += std::string(s ? ", " : "") + "{\"start_frame\": " + std::to_string(ranges[s].first + 1) +
@@ -199,7 +196,7 @@ int cmd_query(const Args& a) {
       keep.emplace_back(query.begin(), query.end());
       captions.push_back("query " + fs::path(file).filename().string() + " frames " + std::to_string(ranges[s].first + 1) +
                          "-" + std::to_string(ranges[s].last + 1));
-      const std::vector<deepsig::Neighbor> hits = use_radius ? db.radius(query, radius, q) : db.knn(query, k, q);
+      const std::vector<deepsig::Neighbor>& hits = all_hits[s];
       for (std::size_t r = 0; r < (std::min)(hits.size(), std::size_t{7}); ++r) {
         const deepsig::SegmentInfo seg = db.segment(hits[r].id);
         keep.push_back(db.signature_words(hits[r].id));

@@ -32,6 +32,5 @@ struct EncodedFile {
 };
 EncodedFile encode_file(const Args& a, const std::string& file, const deepsig::Model& model, bool allow_frames);
 
-std::string hex32(std::uint32_t v);
 
 }  // namespace cli
