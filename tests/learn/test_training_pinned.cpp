@@ -76,14 +76,22 @@ struct Pinned {
 // across sets; the model bytes differ in the last bits of the weights (math/cpu.hpp). Note: the
 // same source compiled with -O2 gave {"avx2", 0x9a5c493eu, ..., 0xb3179b85u, ...} for the avx2
 // set (FMA contraction differs with the optimization level), so the values hold for -O3 builds.
-// Clang 14 Release (the CI's asserts-off run) recorded the same values the same day.
-constexpr std::array<Pinned, 6> kPinned{{
+// Clang 14 Release (the CI's asserts-off run), GCC RelWithDebInfo with ASan+UBSan and the
+// -march=native DEEPSIG_NO_DISPATCH builds (avx512 only) recorded the same values the same day,
+// so every build CI runs compares here; a configuration not listed (Debug, -O1) only checks
+// determinism.
+constexpr std::array<Pinned, 11> kPinned{{
     {"GNU-Release", "baseline", 0x45bb5502u, 0x924602b0u, 0xb762f166u, 0x924602b0u},
     {"GNU-Release", "avx2", 0x31ab0b55u, 0x924602b0u, 0xd1be9c9au, 0x924602b0u},
     {"GNU-Release", "avx512", 0x31ab0b55u, 0x924602b0u, 0xd1be9c9au, 0x924602b0u},
     {"Clang-Release", "baseline", 0x45bb5502u, 0x924602b0u, 0xb762f166u, 0x924602b0u},
     {"Clang-Release", "avx2", 0x31ab0b55u, 0x924602b0u, 0xd1be9c9au, 0x924602b0u},
     {"Clang-Release", "avx512", 0x31ab0b55u, 0x924602b0u, 0xd1be9c9au, 0x924602b0u},
+    {"GNU-RelWithDebInfo-sanitized", "baseline", 0x45bb5502u, 0x924602b0u, 0xb762f166u, 0x924602b0u},
+    {"GNU-RelWithDebInfo-sanitized", "avx2", 0x31ab0b55u, 0x924602b0u, 0xd1be9c9au, 0x924602b0u},
+    {"GNU-RelWithDebInfo-sanitized", "avx512", 0x31ab0b55u, 0x924602b0u, 0xd1be9c9au, 0x924602b0u},
+    {"GNU-Release-native", "avx512", 0x31ab0b55u, 0x924602b0u, 0xd1be9c9au, 0x924602b0u},
+    {"Clang-Release-native", "avx512", 0x31ab0b55u, 0x924602b0u, 0xd1be9c9au, 0x924602b0u},
 }};
 
 constexpr std::size_t kSegments = 300;
