@@ -19,9 +19,13 @@ set -x
 "$deepsig" info out/sample.dsm out/sample.dsdb
 # A walk of subject 16: which segments of the database move like its segment at frames 121-240?
 "$deepsig" query --db out/sample.dsdb --model out/sample.dsm data/cmu/amc/16_15.amc --frames 121:240 -k 7 \
-  --svg out/query.svg
+  --svg out/query.svg --stick out/query_stick.svg --html out/query.html
 # The whole walk as a sequence of segments: which other clips contain the best-matching run?
 "$deepsig" match --db out/sample.dsdb --model out/sample.dsm data/cmu/amc/16_15.amc -k 3 --exclude-self
 # Do Hamming distances of signatures follow the DTW distances of the motions? (and pictures)
 "$deepsig" eval correlation --model out/sample.dsm data/cmu/amc --svg out/correlation.svg
+# Repair a channel: the left arm of 16_05 rebuilt from the other clips' motion (the clip itself
+# is passed over), drawn above the original.
+"$deepsig" reconstruct --db out/sample.dsdb --model out/sample.dsm data/cmu/amc/16_05.amc --channel left_arm \
+  -o out/16_05_left_arm.amc --stick out/reconstruct.svg
 "$deepsig" convert data/cmu/amc/02_01.amc out/02_01.bvh

@@ -2,9 +2,9 @@
 # Installs what deepsig's build, tests and benchmarks need on Debian/Ubuntu, only if missing.
 # The library itself needs nothing but a C++20 compiler; GoogleTest and Google Benchmark are
 # for the tests and benchmarks, Eigen only for the GEMM comparison benchmark, clang and its
-# runtime for the libFuzzer targets.
+# runtime for the libFuzzer targets, chromium for the results page's browser test.
 set -euo pipefail
-want=(cmake g++ make libgtest-dev libbenchmark-dev libeigen3-dev)
+want=(cmake g++ make libgtest-dev libbenchmark-dev libeigen3-dev chromium)
 if [ "${1:-}" = "--fuzz" ]; then want+=(clang libclang-rt-dev); fi
 missing=()
 for p in "${want[@]}"; do

@@ -59,6 +59,17 @@ foreach(src IN LISTS DEEPSIG_TEST_SOURCES)
 endforeach()
 file(MAKE_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/tmp")
 
+# The results page (viz/html.hpp) in a real browser: tests/viz/chromium_check.py has headless
+# Chromium draw the page viz_test_html writes and checks every panel has figure pixels and the
+# script reported no error. It skips (exit 77) where no Chromium is found or can be installed.
+find_package(Python3 COMPONENTS Interpreter QUIET)
+if(Python3_Interpreter_FOUND AND TARGET viz_test_html)
+  add_test(NAME viz_chromium_check
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/viz/chromium_check.py $<TARGET_FILE:viz_test_html>
+            ${CMAKE_CURRENT_BINARY_DIR}/tmp/chromium_check)
+  set_tests_properties(viz_chromium_check PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+endif()
+
 # The kernels are compiled for every kernel set inside the headers and chosen at run time
 # (include/deepsig/math/cpu.hpp); the normal test binaries above run every kernel test once per
 # set the CPU supports (test names "KernelSets/<Suite>.<Test>/<set>"). What they cannot cover is

@@ -1,6 +1,7 @@
 // `deepsig eval retrieval`, `eval correlation` and `eval match`: how good the signatures are, measured
 // on labelled data against the baselines a reviewer asks for (docs/evaluation.md).
 #include "cli.hpp"
+#include "query_shared.hpp"
 
 #include <deepsig/index/match.hpp>
 #include <deepsig/viz/svg.hpp>
@@ -661,7 +662,7 @@ int eval_match(const Args& a) {
 }  // namespace
 
 int cmd_eval(const Args& a) {
-  if (a.positional.empty()) throw usage_error("eval needs 'retrieval', 'correlation' or 'match'");
+  if (a.positional.empty()) throw usage_error("eval needs 'retrieval', 'correlation', 'match' or 'reconstruction'");
   const std::string what = a.positional[0];
   if (what == "retrieval") {
     if (a.positional.size() != 1) throw usage_error("eval retrieval takes no DATA (use --labels)");
@@ -674,7 +675,10 @@ int cmd_eval(const Args& a) {
     if (a.positional.size() != 1) throw usage_error("eval match takes no DATA (use --labels)");
     return eval_match(a);
   }
-  throw usage_error("eval needs 'retrieval', 'correlation' or 'match', got '" + what + "'");
+  if (what == "reconstruction") {
+    return eval_reconstruction(a, std::vector<std::string>(a.positional.begin() + 1, a.positional.end()));
+  }
+  throw usage_error("eval needs 'retrieval', 'correlation', 'match' or 'reconstruction', got '" + what + "'");
 }
 
 }  // namespace cli

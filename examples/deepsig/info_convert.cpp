@@ -43,26 +43,43 @@ std::string channel_list(const deepsig::Model& m) {
 void info_model(const std::string& file, bool json, bool& first) {
   const deepsig::Model m = deepsig::read_model(file);
   const std::uint32_t fp = deepsig::model_fingerprint(m);
+  // The version serialize_model writes for m, which is the file's: 4 with sections.
+  const std::uint32_t version = !m.training_kernel_set().empty() || m.has_denoiser() ? 4u : m.format_version();
+  const std::string kernels = m.training_kernel_set().empty() ? std::string("not recorded") : m.training_kernel_set();
+  std::string denoiser = "none";
+  if (m.has_denoiser()) {
+    const auto& d = m.denoiser();
+    denoiser = std::to_string(d.visible()) + "-" + std::to_string(d.hidden()) + " top RBM, " +
+               (d.trained() ? std::to_string(d.options().epochs) + " epochs" : std::string("untrained"));
+  }
   if (json) {
-    std::printf("%s\n  {\"file\": %s, \"format\": \"model\", \"version\": 2, \"layout\": %s, \"channels\": [", first ? "" : ",",
-                json_string(file).c_str(), json_string(m.layout().name).c_str());
+    std::printf("%s\n  {\"file\": %s, \"format\": \"model\", \"version\": %u, \"layout\": %s, \"channels\": [", first ? "" : ",",
+                json_string(file).c_str(), version, json_string(m.layout().name).c_str());
     for (std::size_t c = 0; c < m.channels(); ++c) {
       std::printf("%s%s", c ? ", " : "", json_string(m.layout().channels[c].name).c_str());
     }
     std::printf("], \"features\": \"%s\", \"frames\": %u, \"layers\": \"%s\", \"bits\": %zu, \"trained\": %s, "
-                "\"seed\": %llu, \"fingerprint\": \"%s\"}",
+                "\"seed\": %llu, \"fingerprint\": \"%s\", \"training_kernel_set\": %s, \"denoiser\": ",
                 std::string(deepsig::feature_kind_name(m.features().kind)).c_str(), m.features().frames,
                 m.layers_string().c_str(), m.signature_bits(), m.trained() ? "true" : "false",
-                static_cast<unsigned long long>(m.options().seed), hex32(fp).c_str());
+                static_cast<unsigned long long>(m.options().seed), hex32(fp).c_str(),
+                m.training_kernel_set().empty() ? "null" : json_string(m.training_kernel_set()).c_str());
+    if (m.has_denoiser()) {
+      std::printf("{\"visible\": %zu, \"hidden\": %zu, \"trained\": %s, \"epochs\": %u}}", m.denoiser().visible(),
+                  m.denoiser().hidden(), m.denoiser().trained() ? "true" : "false", m.denoiser().options().epochs);
+    } else {
+      std::printf("null}");
+    }
   } else {
-    std::printf("%s: deepsig model (format 2), layout %s: %s; features %s x %u frames; layers %s, %zu-bit "
+    std::printf("%s: deepsig model (format %u), layout %s: %s; features %s x %u frames; layers %s, %zu-bit "
                 "signatures; %s, seed %llu, %u epochs (Gaussian layer) / %u (binary), fine-tuning %u epochs; "
-                "fingerprint %s\n",
-                file.c_str(), m.layout().name.c_str(), channel_list(m).c_str(),
+                "trained with the %s kernels; denoiser %s; fingerprint %s\n",
+                file.c_str(), version, m.layout().name.c_str(), channel_list(m).c_str(),
                 std::string(deepsig::feature_kind_name(m.features().kind)).c_str(), m.features().frames,
                 m.layers_string().c_str(), m.signature_bits(), m.trained() ? "trained" : "untrained",
                 static_cast<unsigned long long>(m.options().seed), m.options().layers.gaussian.epochs,
-                m.options().layers.bernoulli.epochs, m.options().finetune.epochs, hex32(fp).c_str());
+                m.options().layers.bernoulli.epochs, m.options().finetune.epochs, kernels.c_str(), denoiser.c_str(),
+                hex32(fp).c_str());
   }
   first = false;
 }

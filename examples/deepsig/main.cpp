@@ -9,6 +9,8 @@
 //                 [--radius R] [--segments auto|clip] [--json]
 //   deepsig match --db DB --model MODEL FILE [-k 5] [--channels a,b] [--weights w,...] [--whole [--band N]]
 //                 [--exclude-self] [--segments SPEC] [--json]
+//   deepsig reconstruct --db DB --model MODEL FILE --channel NAME -o OUT [--method denoiser|hamming]
+//   deepsig eval reconstruction --model MODEL --db DB HELD_OUT... [--channel NAME|all]
 //   deepsig eval retrieval --model MODEL --labels LABELS [--json]
 //   deepsig eval correlation --model MODEL DATA... [--count 2000] [--json]
 //   deepsig info [--json] [--asf FILE] [--fps N] FILE...
@@ -35,16 +37,24 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: deepsig train DATA... -o MODEL [--features angles|positions] [--segments SPEC]\n"
-    "                     [--epochs N] [--finetune N] [--seed S] [--threads N] [--asf FILE] [--fps N]\n"
+    "                     [--epochs N] [--finetune N] [--denoiser-epochs N] [--seed S] [--threads N]\n"
+    "                     [--asf FILE] [--fps N]\n"
     "       deepsig index --model MODEL DATA... -o DB [--segments SPEC] [--asf FILE] [--fps N]\n"
     "       deepsig query --db DB --model MODEL FILE [--frames A:B] [-k 7] [--channels NAME,...]\n"
     "                     [--weights W,...] [--radius R] [--segments auto|clip] [--json] [--svg PATH]\n"
+    "                     [--html PAGE.html] [--stick PATH.svg]\n"
     "       deepsig match --db DB --model MODEL FILE [-k 5] [--channels NAME,...] [--weights W,...]\n"
     "                     [--whole [--band N]] [--exclude-self] [--segments auto|clip|windows:L:H] [--json]\n"
+    "                     [--html PAGE.html]\n"
     "       deepsig eval retrieval --model MODEL --labels LABELS.tsv [--fit DATA [--segments SPEC]] [--json]\n"
     "       deepsig eval correlation --model MODEL DATA... [--count 2000] [--seed S] [--json] [--svg PATH]\n"
     "       deepsig eval match --model MODEL --labels LABELS.tsv [--min-segments 2 | --query-segments L]\n"
     "                     [--json]\n"
+    "       deepsig reconstruct --db DB --model MODEL FILE --channel NAME -o OUT.amc|OUT.bvh\n"
+    "                     [--method denoiser|hamming] [--donors 3] [--shortlist 20] [--blend FRAMES] [--band N]\n"
+    "                     [--segments SPEC] [--json] [--stick PATH.svg] [--html PAGE.html]\n"
+    "       deepsig eval reconstruction --model MODEL --db DB HELD_OUT_DATA... [--channel NAME|all]\n"
+    "                     [--donors 3] [--shortlist 20] [--limit N] [--json]\n"
     "       deepsig info [--json] [--asf FILE] [--fps N] FILE...\n"
     "       deepsig convert [--asf FILE] [--fps N] [--force] IN OUT\n"
     "\n"
@@ -83,7 +93,9 @@ int main(int argc, char** argv) {
     }
     if (command == "train") {
       a = cli::parse_args(argc, argv, 2,
-                          {"output", "features", "segments", "epochs", "finetune", "seed", "threads", "asf", "fps"}, {});
+                          {"output", "features", "segments", "epochs", "finetune", "seed", "threads", "asf", "fps",
+                           "denoiser-epochs"},
+                          {});
       return cli::cmd_train(a);
     }
     if (command == "index") {
@@ -92,20 +104,29 @@ int main(int argc, char** argv) {
     }
     if (command == "query") {
       a = cli::parse_args(argc, argv, 2,
-                          {"db", "model", "frames", "k", "channels", "weights", "radius", "segments", "asf", "fps", "svg"},
+                          {"db", "model", "frames", "k", "channels", "weights", "radius", "segments", "asf", "fps", "svg",
+                           "html", "stick"},
                           {"json"});
       return cli::cmd_query(a);
     }
     if (command == "match") {
-      a = cli::parse_args(argc, argv, 2, {"db", "model", "k", "channels", "weights", "band", "segments", "asf", "fps"},
+      a = cli::parse_args(argc, argv, 2, {"db", "model", "k", "channels", "weights", "band", "segments", "asf", "fps", "html"},
                           {"json", "whole", "exclude-self"});
       a.command = "match";
       return cli::cmd_match(a);
     }
+    if (command == "reconstruct") {
+      a = cli::parse_args(argc, argv, 2,
+                          {"db", "model", "channel", "output", "method", "blend", "band", "segments", "asf", "fps", "seed",
+                           "donors", "shortlist", "stick", "html"},
+                          {"json"});
+      a.command = "reconstruct";
+      return cli::cmd_reconstruct(a);
+    }
     if (command == "eval") {
       a = cli::parse_args(argc, argv, 2,
                           {"model", "labels", "fit", "segments", "count", "seed", "threads", "asf", "fps", "min-segments", "svg",
-                           "query-segments"},
+                           "query-segments", "db", "channel", "blend", "band", "limit", "donors", "shortlist"},
                           {"json"});
       return cli::cmd_eval(a);
     }

@@ -3,9 +3,18 @@
 // figure 5; index/match.hpp).
 #include "query_shared.hpp"
 
+#include <deepsig/viz/html.hpp>
+
 #include <cstdio>
 
 namespace cli {
+
+/// Database clip `id` read from the path the database holds (cached in `clips`), its AMC's ASF
+/// found beside it or else `asf`; input_error, one line, when it cannot be read or no longer has
+/// the frames the database indexed. Defined in query.cpp (which --html and --stick of `deepsig
+/// query` use too).
+const deepsig::Clip& database_clip(const deepsig::MotionDatabase& db, std::uint32_t id, const std::optional<fs::path>& asf,
+                                   std::map<std::uint32_t, deepsig::Clip>& clips, AsfCache& asfs);
 
 namespace {
 
@@ -51,6 +60,33 @@ int cmd_match(const Args& a) {
   const std::vector<deepsig::ClipMatch> hits = deepsig::match_clips(db, enc.signatures, opt);
   const std::size_t n = enc.ranges.size();
   const std::uint32_t frames = static_cast<std::uint32_t>(enc.loaded.clip.motion.frames());
+
+  if (const auto html = a.value("html")) {
+    // The whole query clip and each result's matched run of segments, as animated stick figures;
+    // written before the results are printed, so a clip that cannot be read is the only output.
+    std::map<std::uint32_t, deepsig::Clip> clips;
+    AsfCache asfs;
+    const std::optional<fs::path> asf = a.value("asf") ? std::optional<fs::path>(*a.value("asf")) : std::nullopt;
+    const std::string name = fs::path(file).filename().string();
+    deepsig::HtmlSection sec;
+    sec.heading = "match " + name + " frames 1-" + std::to_string(frames) + " (" + std::to_string(n) + " segments, " +
+                  (opt.subsequence ? "best run of segments in each clip" : "whole clips") + ")";
+    const deepsig::Clip& self = enc.loaded.clip;
+    sec.clips.push_back({&self.skeleton, &self.motion, {0, frames - 1}, "query: " + name + " frames 1-" + std::to_string(frames)});
+    for (std::size_t r = 0; r < hits.size(); ++r) {
+      const deepsig::ClipMatch& h = hits[r];
+      const deepsig::FrameRange fr{db.segment(h.first_segment).first, db.segment(h.last_segment).last};
+      const deepsig::Clip& c = database_clip(db, h.clip, asf, clips, asfs);
+      sec.clips.push_back({&c.skeleton, &c.motion, fr,
+                           "rank " + std::to_string(r + 1) + ", cost " + json_number(h.cost) + ": " +
+                               clip_frames(db.clip(h.clip).path, fr)});
+    }
+    deepsig::HtmlPageOptions po;
+    po.title = "deepsig match: " + name;
+    const std::size_t panels = sec.clips.size();
+    deepsig::write_file_atomic(*html, deepsig::motion_html(std::span<const deepsig::HtmlSection>(&sec, 1), po));
+    std::fprintf(stderr, "match: wrote %s (%zu panels)\n", html->c_str(), panels);
+  }
 
   if (json) {
     std::string out = "{\"file\": " + json_string(file) + ", \"mode\": \"" +

@@ -1,6 +1,9 @@
 // `deepsig query`: the segments of a database most like the segments of a file (paper 4.2).
 #include "query_shared.hpp"
 
+#include <deepsig/viz/html.hpp>
+#include <deepsig/viz/stick.hpp>
+
 #include <charconv>
 #include <cstdio>
 
@@ -38,6 +41,33 @@ deepsig::FrameRange parse_frames(const std::string& s, std::size_t frames, const
 }
 
 }  // namespace
+
+std::string clip_frames(const std::string& path, deepsig::FrameRange r) {
+  return fs::path(path).filename().string() + " frames " + std::to_string(r.first + 1) + "-" + std::to_string(r.last + 1);
+}
+
+const deepsig::Clip& database_clip(const deepsig::MotionDatabase& db, std::uint32_t id, const std::optional<fs::path>& asf,
+                                   std::map<std::uint32_t, deepsig::Clip>& clips, AsfCache& asfs) {
+  if (const auto it = clips.find(id); it != clips.end()) return it->second;
+  const deepsig::ClipInfo& info = db.clip(id);
+  // An AMC finds its ASF beside it, as when it was indexed; --asf is the fallback (index --asf).
+  std::optional<fs::path> use_asf;
+  if (asf && lower_extension(info.path) == "amc" && !deepsig::find_asf_for_amc(info.path)) use_asf = asf;
+  Loaded l;
+  try {
+    l = load_clip(info.path, use_asf, info.fps > 0.0 ? info.fps : 120.0, asfs);
+  } catch (const deepsig::error& e) {
+    std::string why = e.what();
+    for (char& ch : why)
+      if (ch == '\n' || ch == '\r') ch = ' ';
+    throw input_error("cannot draw the results: clip " + info.path + " of the database cannot be read (" + why + ")");
+  }
+  if (l.clip.motion.frames() != info.frames) {
+    throw input_error("cannot draw the results: " + info.path + " has " + std::to_string(l.clip.motion.frames()) +
+                      " frames, the database indexed " + std::to_string(info.frames) + " (changed since indexing?)");
+  }
+  return clips.emplace(id, std::move(l.clip)).first->second;
+}
 
 void check_database_model(const deepsig::MotionDatabase& db, const deepsig::Model& model, const std::string& db_path,
                           const std::string& model_path) {
@@ -133,15 +163,66 @@ int cmd_query(const Args& a) {
   const std::vector<std::uint32_t>& sigs = enc.signatures;
   const std::size_t words = model.words_per_signature();
 
-  std::string out_json = "{\"file\": " + json_string(file) + ", \"queries\": [";
-  std::string all_results;
-  std::vector<std::vector<deepsig::Neighbor>> all_hits;  // per query segment, reused by --svg
+  // Per query segment: its neighbours (reused by --svg, --html and --stick) and how many are shown.
+  std::vector<std::vector<deepsig::Neighbor>> all_hits;
+  std::vector<std::size_t> all_shown;
   all_hits.reserve(ranges.size());
   for (std::size_t s = 0; s < ranges.size(); ++s) {
     const std::span<const std::uint32_t> query(sigs.data() + s * words, words);
     all_hits.push_back(use_radius ? db.radius(query, radius, q) : db.knn(query, k, q));
-    const std::vector<deepsig::Neighbor>& hits = all_hits.back();
-    const std::size_t shown = use_radius && a.value("k") ? (std::min)(hits.size(), k) : hits.size();
+    all_shown.push_back(use_radius && a.value("k") ? (std::min)(all_hits.back().size(), k) : all_hits.back().size());
+  }
+
+  // --html and --stick: each query segment and its (at most k) best results as stick figures.
+  // The result clips are read back from the paths the database holds, before anything is
+  // printed, so a clip that cannot be read is one error line and no partial output.
+  const auto html = a.value("html");
+  const auto stick = a.value("stick");
+  if (html || stick) {
+    std::map<std::uint32_t, deepsig::Clip> clips;
+    AsfCache asfs;
+    const std::optional<fs::path> asf = a.value("asf") ? std::optional<fs::path>(*a.value("asf")) : std::nullopt;
+    std::vector<deepsig::HtmlSection> sections;
+    std::vector<deepsig::StickClip> rows;
+    const deepsig::Clip& self = enc.loaded.clip;
+    for (std::size_t s = 0; s < ranges.size(); ++s) {
+      deepsig::HtmlSection sec;
+      sec.heading = "query " + clip_frames(file, ranges[s]) + " (segment " + std::to_string(s + 1) + " of " +
+                    std::to_string(ranges.size()) + ")";
+      sec.clips.push_back({&self.skeleton, &self.motion, ranges[s], "query: " + clip_frames(file, ranges[s])});
+      for (std::size_t r = 0; r < (std::min)(all_shown[s], k); ++r) {
+        const deepsig::SegmentInfo seg = db.segment(all_hits[s][r].id);
+        const deepsig::Clip& c = database_clip(db, seg.clip, asf, clips, asfs);
+        char dist[32];
+        std::snprintf(dist, sizeof dist, "%g", all_hits[s][r].distance);
+        const deepsig::FrameRange fr{seg.first, seg.last};
+        sec.clips.push_back({&c.skeleton, &c.motion, fr,
+                             "rank " + std::to_string(r + 1) + ", distance " + dist + ": " + clip_frames(db.clip(seg.clip).path, fr)});
+      }
+      rows.insert(rows.end(), sec.clips.begin(), sec.clips.end());
+      sections.push_back(std::move(sec));
+    }
+    const std::string title = "deepsig query: " + fs::path(file).filename().string();
+    if (html) {
+      deepsig::HtmlPageOptions po;
+      po.title = title;
+      deepsig::write_file_atomic(*html, deepsig::motion_html(sections, po));
+      std::fprintf(stderr, "query: wrote %s (%zu panels)\n", html->c_str(), rows.size());
+    }
+    if (stick) {
+      deepsig::StickSvgOptions so;
+      so.title = title;
+      deepsig::write_file_atomic(*stick, deepsig::stick_svg(rows, so));
+      std::fprintf(stderr, "query: wrote %s (%zu rows of stick figures)\n", stick->c_str(), rows.size());
+    }
+  }
+
+  std::string out_json = "{\"file\": " + json_string(file) + ", \"queries\": [";
+  std::string all_results;
+  for (std::size_t s = 0; s < ranges.size(); ++s) {
+    const std::span<const std::uint32_t> query(sigs.data() + s * words, words);
+    const std::vector<deepsig::Neighbor>& hits = all_hits[s];
+    const std::size_t shown = all_shown[s];
     if (json) {
       out_json += std::string(s ? ", " : "") + "{\"start_frame\": " + std::to_string(ranges[s].first + 1) +
                   ", \"end_frame\": " + std::to_string(ranges[s].last + 1) + ", \"signature\": \"";
@@ -194,8 +275,7 @@ int cmd_query(const Args& a) {
     for (std::size_t s = 0; s < ranges.size(); ++s) {
       const std::span<const std::uint32_t> query(sigs.data() + s * words, words);
       keep.emplace_back(query.begin(), query.end());
-      captions.push_back("query " + fs::path(file).filename().string() + " frames " + std::to_string(ranges[s].first + 1) +
-                         "-" + std::to_string(ranges[s].last + 1));
+      captions.push_back("query " + clip_frames(file, ranges[s]));
       const std::vector<deepsig::Neighbor>& hits = all_hits[s];
       for (std::size_t r = 0; r < (std::min)(hits.size(), std::size_t{7}); ++r) {
         const deepsig::SegmentInfo seg = db.segment(hits[r].id);
@@ -203,8 +283,7 @@ int cmd_query(const Args& a) {
         char dist[32];
         std::snprintf(dist, sizeof dist, "%g", hits[r].distance);
         captions.push_back("  rank " + std::to_string(r + 1) + ", distance " + dist + ": " +
-                           fs::path(db.clip(seg.clip).path).filename().string() + " frames " +
-                           std::to_string(seg.first + 1) + "-" + std::to_string(seg.last + 1));
+                           clip_frames(db.clip(seg.clip).path, deepsig::FrameRange{seg.first, seg.last}));
       }
     }
     std::vector<deepsig::SignatureImage> images;

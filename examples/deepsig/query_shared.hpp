@@ -14,10 +14,16 @@
 namespace cli {
 
 int cmd_match(const Args& a);
+int cmd_reconstruct(const Args& a);
+/// `deepsig eval reconstruction` (reconstruct.cpp); `data` are the held-out clips.
+int eval_reconstruction(const Args& a, const std::vector<std::string>& data);
 
 /// input_error unless `db` was indexed with `model` (fingerprint, layout and signature shape).
 void check_database_model(const deepsig::MotionDatabase& db, const deepsig::Model& model, const std::string& db_path,
                           const std::string& model_path);
+
+/// "16_15.amc frames 66-135": the file name of `path` and `r` 1-based, inclusive (captions).
+std::string clip_frames(const std::string& path, deepsig::FrameRange r);
 
 /// --channels NAME,... and --weights W,... as a channel mask and eq. 5 weights.
 deepsig::QueryOptions parse_distance_options(const Args& a, const deepsig::Model& model);

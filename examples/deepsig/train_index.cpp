@@ -45,6 +45,7 @@ int cmd_train(const Args& a_in) {
   }
   const auto epochs = static_cast<std::uint32_t>(a.count("epochs", 50, 1, 100000));
   const auto finetune = static_cast<std::uint32_t>(a.count("finetune", 10, 0, 100000));
+  const auto denoiser_epochs = static_cast<std::uint32_t>(a.count("denoiser-epochs", 100, 0, 100000));
   const std::uint64_t seed = a.count("seed", 1, 0, ~std::size_t{0});
   const unsigned hw = (std::max)(1u, std::thread::hardware_concurrency());
   const auto threads = static_cast<unsigned>(a.count("threads", hw, 1, 1024));
@@ -104,6 +105,29 @@ int cmd_train(const Args& a_in) {
   // model that did not finish.
   if (report.stopped || !model.trained()) {
     throw deepsig::training_error("training did not finish; " + output.string() + " was not written");
+  }
+  // The top RBM that repairs a channel (paper section 4.3), trained on the training segments'
+  // signatures (learn/denoiser.hpp).
+  if (denoiser_epochs > 0) {
+    const auto t_dn = std::chrono::steady_clock::now();
+    std::vector<std::uint32_t> words(corpus.features.rows() * model.words_per_signature());
+    model.encode(views, words);
+    deepsig::SignatureDenoiser denoiser(model.channels(), model.bits_per_channel(), 128);
+    deepsig::DenoiserTrainOptions dopt;
+    dopt.epochs = denoiser_epochs;
+    dopt.seed = seed ^ 0x70B5EED5ull;
+    (void)denoiser.train(words, dopt, [&](const deepsig::EpochStats& s) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf, "train: denoiser epoch %u/%u  wrong bits in the removed channel %.3f", s.epoch,
+                    s.epochs, s.reconstruction_error);
+      progress.update(buf, s.epoch == s.epochs);
+      return true;
+    });
+    model.set_denoiser(std::move(denoiser));
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "train: denoiser (%zu-128 top RBM) trained in %s", model.signature_bits(),
+                  format_seconds(std::chrono::duration<double>(std::chrono::steady_clock::now() - t_dn).count()).c_str());
+    progress.done(buf);
   }
   deepsig::save_model(model, output);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -36,6 +36,7 @@
 #include "deepsig/features/features.hpp"
 
 // learn
+#include "deepsig/learn/denoiser.hpp"
 #include "deepsig/learn/encoder.hpp"
 #include "deepsig/learn/finetune.hpp"
 #include "deepsig/learn/model.hpp"
@@ -49,6 +50,7 @@
 #include "deepsig/index/database.hpp"
 #include "deepsig/index/knn.hpp"
 #include "deepsig/index/match.hpp"
+#include "deepsig/index/repair.hpp"
 #include "deepsig/index/signature.hpp"
 
 // align
@@ -60,4 +62,6 @@
 #include "deepsig/eval/metrics.hpp"
 
 // viz
+#include "deepsig/viz/html.hpp"
+#include "deepsig/viz/stick.hpp"
 #include "deepsig/viz/svg.hpp"

@@ -4,6 +4,8 @@
 // input that does not fit. With DEEPSIG_DATA set, the same job runs on the shared CMU corpus.
 #include "cli/cli_fixtures.hpp"
 
+#include <deepsig/math/cpu.hpp>
+
 #include <unistd.h>
 
 #include <cstdlib>
@@ -37,7 +39,12 @@ TEST(RetrievalCli, TrainIndexAndInfo) {
   const Trained& t = trained();
   const CliResult r = run_cli("info " + t.model + " " + t.db, t.dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("deepsig model (format 2), layout cmu62"), std::string::npos) << r.out;
+  // Trained now: format 4, with the kernel set training ran with and the denoiser (top RBM).
+  EXPECT_NE(r.out.find("deepsig model (format 4), layout cmu62"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("; trained with the " + std::string(deepsig::kernel_set_name(deepsig::active_kernel_set())) +
+                       " kernels; denoiser 160-128 top RBM, "),
+            std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find("features positions x 50 frames; layers 200-128-64-32, 160-bit signatures"), std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("deepsig database (format 1)"), std::string::npos) << r.out;
@@ -47,6 +54,10 @@ TEST(RetrievalCli, TrainIndexAndInfo) {
   ASSERT_EQ(j.status, 0) << j.err;
   EXPECT_NE(j.out.find("\"format\": \"model\""), std::string::npos) << j.out;
   EXPECT_NE(j.out.find("\"format\": \"database\""), std::string::npos) << j.out;
+  EXPECT_NE(j.out.find("\"version\": 4,"), std::string::npos) << j.out;
+  EXPECT_NE(j.out.find("\"denoiser\": {\"visible\": 160, \"hidden\": 128, \"trained\": true, \"epochs\": "),
+            std::string::npos)
+      << j.out;
 }
 
 TEST(RetrievalCli, EverySegmentFindsItselfFirst) {

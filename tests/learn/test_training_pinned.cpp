@@ -65,7 +65,7 @@ constexpr std::string_view kBuildConfig = "unknown";
 struct Pinned {
   std::string_view config;
   std::string_view kernel_set;
-  std::uint32_t model_bytes;       // CRC-32 of serialize_model(Model) (format version 2)
+  std::uint32_t model_bytes;       // CRC-32 of serialize_model(Model) without its kernel-set record (version 2)
   std::uint32_t model_signatures;  // CRC-32 of the Model's signature words (little-endian)
   std::uint32_t encoder_bytes;     // CRC-32 of serialize_model(MultiChannelEncoder) (version 3)
   std::uint32_t encoder_signatures;
@@ -144,7 +144,14 @@ Pinned train_and_measure() {
   mo.finetune.epochs = 2;
   mo.finetune.batch_size = 32;
   EXPECT_FALSE(m.train(views, mo).stopped);
-  p.model_bytes = deepsig::crc32(deepsig::serialize_model(m));
+  // The kernel set training ran with is recorded (a version-4 section); without that record the
+  // model writes the version-2 bytes the values below were recorded from.
+  EXPECT_EQ(m.training_kernel_set(), deepsig::kernel_set_name(deepsig::active_kernel_set()));
+  EXPECT_EQ(deepsig::serialize_model(m)[8], 4);
+  deepsig::Model v2 = m;
+  v2.set_training_kernel_set("");
+  EXPECT_EQ(deepsig::model_fingerprint(v2), deepsig::model_fingerprint(m));
+  p.model_bytes = deepsig::crc32(deepsig::serialize_model(v2));
   std::vector<std::uint32_t> words(kSegments * m.words_per_signature());
   m.encode(views, words);
   p.model_signatures = crc_of_words(words);

@@ -1,4 +1,4 @@
-// deepsig: a trained deep-signature model as run-time data (model files, format version 2).
+// deepsig: a trained deep-signature model as run-time data (model files, format versions 2-4).
 //
 // `MultiChannelEncoder<Layout, Frames, Layers>` (learn/encoder.hpp) fixes its shape at compile
 // time, which is what an engine wants. A program that loads whatever model a user trained (the
@@ -19,10 +19,11 @@
 // Model files, version 2 (version 1 files hold MultiChannelEncoder models without a layout
 // description; learn/model_io.hpp reads them). Version 3 has exactly the fields of version 2:
 // it is the version MultiChannelEncoder writes (learn/model_io.hpp), from its compile-time
-// layout with angles features, so that its files record which DOFs they were trained on. Both
+// layout with angles features, so that its files record which DOFs they were trained on. All
 // versions load here; a Model keeps the version it was loaded from and re-serializes to the same
-// bytes, and a new Model writes version 2 (so that the fingerprints databases record stay
-// valid). The fields identify the inputs completely: per channel the DOFs by bone name and kind
+// bytes; a model without sections writes version 2, a trained one version 4 (below). The
+// fingerprint databases record covers only version 2's fields, so it is the same in every
+// version. The fields identify the inputs completely: per channel the DOFs by bone name and kind
 // in feature order (a reordered list is a different model), the joints of positions features,
 // the feature kind and the frames per segment; model_fingerprint covers all of them. All fields
 // little-endian, fixed width:
@@ -36,6 +37,14 @@
 //            weight decay, code noise) and u8 trained (0 or 1)
 //   per channel u32 n (= frames x width), n x f32 means, n x f32 deviations, then per layer
 //            u32 unit tag, u32 visible, u32 hidden, weights (row-major), visible and hidden biases
+// Version 4 (what a trained Model writes) is version 2's fields followed by sections:
+//   u32 S (at most 16), S x { 4-byte tag, u64 payload size, payload }, each tag at most once:
+//   "KSET"  string: the kernel set training ran with (math/cpu.hpp)
+//   "TRBM"  the denoiser (learn/denoiser.hpp): u32 channels, u32 bits per channel, u32 hidden,
+//           options (u32 epochs, u32 batch size, f32 learning rate, f32 initial and final
+//           momentum, u32 switch epoch, f32 weight decay, f32 init stddev, f32 corrupt fraction,
+//           u64 seed), u8 trained, then the RBM as a layer above (tag, sizes, weights, biases)
+// A tag this build does not know is an error (a newer file), not skipped.
 // (strings are u32 length + bytes, at most 255). The loader checks the size and checksum first,
 // every count against the bytes left before allocating, the shapes against each other, and
 // every float for finiteness; anything wrong throws format_error (fuzz/fuzz_model.cpp).
@@ -52,6 +61,7 @@
 #include "deepsig/config.hpp"
 #include "deepsig/error.hpp"
 #include "deepsig/features/features.hpp"
+#include "deepsig/learn/denoiser.hpp"
 #include "deepsig/learn/encoder.hpp"
 #include "deepsig/learn/finetune.hpp"
 #include "deepsig/learn/model_io.hpp"
@@ -64,6 +74,8 @@
 DEEPSIG_BEGIN_NAMESPACE
 
 inline constexpr std::uint32_t kModelFormatVersion2 = 2;
+/// Version 2's fields followed by sections: the kernel set training ran with, the denoiser.
+inline constexpr std::uint32_t kModelFormatVersion4 = 4;
 
 /// Buffers for Model::encode, reusable across calls (sized on first use).
 struct ModelWorkspace {
@@ -97,6 +109,18 @@ class Model {
   [[nodiscard]] const EncoderTrainOptions& options() const noexcept { return options_; }
   /// True once train() completed (or a trained model was loaded).
   [[nodiscard]] bool trained() const noexcept { return trained_; }
+  /// The kernel set (math/cpu.hpp: "baseline", "avx2" or "avx512") train() ran with; models
+  /// trained under different sets may differ in their last bits. Empty when unknown (a model
+  /// loaded from a version 2 or 3 file, or never trained). Recorded in the file (version 4).
+  [[nodiscard]] const std::string& training_kernel_set() const noexcept { return training_kernel_set_; }
+  /// Sets the record (for loading and tests); at most 255 bytes (deepsig::error).
+  void set_training_kernel_set(std::string name);
+  /// The top RBM that fills in a missing channel (learn/denoiser.hpp), or an empty one.
+  [[nodiscard]] const SignatureDenoiser& denoiser() const noexcept { return denoiser_; }
+  [[nodiscard]] bool has_denoiser() const noexcept { return !denoiser_.empty(); }
+  /// Attaches a denoiser for this model's signatures (its channels and bits must match:
+  /// shape_error); an empty one removes it. train() removes it too (new codes, old denoiser).
+  void set_denoiser(SignatureDenoiser d);
 
   /// Fits each channel's standardizer and trains its stack, as MultiChannelEncoder::train
   /// (same seeds per channel, same determinism, same callback contract), then, when
@@ -120,16 +144,19 @@ class Model {
   void set_channel(std::size_t c, Standardizer st, RbmStack stack);
   void set_options(const EncoderTrainOptions& o) { options_ = o; }
   void set_trained(bool t) noexcept { trained_ = t; }
-  /// The file format version serialize_model writes: 2, or the version it was loaded from (2 or
-  /// 3). Not compared by ==.
+  /// The file format version serialize_model writes when the model has no sections (no
+  /// training kernel set recorded, no denoiser): 2, or the version it was loaded from (2 or 3).
+  /// With sections it writes version 4. Not compared by ==.
   [[nodiscard]] std::uint32_t format_version() const noexcept { return format_version_; }
-  /// 2 or 3 (deepsig::error otherwise).
+  /// 2, 3 or 4 (deepsig::error otherwise).
   void set_format_version(std::uint32_t v);
 
-  /// Same layout, features, layers, options and parameters.
+  /// Same layout, features, layers, options, parameters and denoiser (not the kernel-set
+  /// record, which says how the parameters were computed, not what they are).
   friend bool operator==(const Model& a, const Model& b) {
     return a.layout_ == b.layout_ && a.features_ == b.features_ && a.layers_ == b.layers_ &&
-           a.options_ == b.options_ && a.standardizers_ == b.standardizers_ && a.stacks_ == b.stacks_;
+           a.options_ == b.options_ && a.standardizers_ == b.standardizers_ && a.stacks_ == b.stacks_ &&
+           a.denoiser_ == b.denoiser_;
   }
 
   /// Rows encoded per chunk.
@@ -146,6 +173,8 @@ class Model {
   EncoderTrainOptions options_;
   bool trained_ = false;
   std::uint32_t format_version_ = 2;
+  std::string training_kernel_set_;
+  SignatureDenoiser denoiser_;
   // packed_[c][l]: W of layer l of channel c, packed for gemm_nn (kept in step with stacks_).
   std::vector<std::vector<PackedMatrix<float>>> packed_;
 };
@@ -156,19 +185,22 @@ template <SkeletonLayout L>
   return Model(make_layout_spec<L>(), features, std::move(layers));
 }
 
-/// The file bytes of `m` (format version m.format_version(): 2 unless loaded from a version-3
-/// file). Allocates the whole file.
+/// The file bytes of `m`: format version 4 when it has sections (a training kernel set, a
+/// denoiser), otherwise m.format_version() (2 unless loaded from a version-3 file). Allocates the
+/// whole file.
 [[nodiscard]] std::string serialize_model(const Model& m);
-/// Parses model bytes of format version 2 or 3. `file` names the source in messages. Throws
-/// format_error for anything but a complete, intact, consistent version-2/3 model; a version-1
-/// file gets a message saying it lacks a layout description.
+/// Parses model bytes of format version 2, 3 or 4. `file` names the source in messages. Throws
+/// format_error for anything but a complete, intact, consistent model; a version-1 file gets a
+/// message saying it lacks a layout description.
 [[nodiscard]] Model parse_model_bytes(std::string_view bytes, const std::string& file = "<memory>");
 /// Writes `m` atomically (temporary file, flush, rename). Throws io_error.
 void save_model(const Model& m, const std::filesystem::path& path);
-/// Reads a version-2 or version-3 model file. Throws io_error or format_error.
+/// Reads a model file of format version 2, 3 or 4. Throws io_error or format_error.
 [[nodiscard]] Model read_model(const std::filesystem::path& path);
-/// The CRC-32 a model file of `m` carries in its header: identifies the model (databases
-/// record it so that a query with another model is refused).
+/// Identifies the encoder (databases record it so that a query with another model is refused):
+/// the CRC-32 of the file's bytes from the flags to the last channel's parameters, which is the
+/// header CRC of a version 2 or 3 file. The sections of version 4 are outside it, so attaching a
+/// denoiser or recording the kernel set keeps every database built with the model valid.
 [[nodiscard]] std::uint32_t model_fingerprint(const Model& m);
 
 DEEPSIG_END_NAMESPACE

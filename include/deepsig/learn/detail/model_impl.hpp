@@ -57,10 +57,24 @@ inline void Model::repack() {
 }
 
 inline void Model::set_format_version(std::uint32_t v) {
-  if (v != kModelFormatVersion2 && v != kModelFormatVersion3) {
-    throw error("model: format version " + std::to_string(v) + " cannot hold a Model (2 or 3)");
+  if (v != kModelFormatVersion2 && v != kModelFormatVersion3 && v != kModelFormatVersion4) {
+    throw error("model: format version " + std::to_string(v) + " cannot hold a Model (2, 3 or 4)");
   }
   format_version_ = v;
+}
+
+inline void Model::set_training_kernel_set(std::string name) {
+  if (name.size() > 255) throw error("model: a kernel set name of " + std::to_string(name.size()) + " bytes");
+  training_kernel_set_ = std::move(name);
+}
+
+inline void Model::set_denoiser(SignatureDenoiser d) {
+  if (!d.empty() && (d.channels() != channels() || d.bits_per_channel() != bits_per_channel())) {
+    throw shape_error("model: a denoiser for " + std::to_string(d.channels()) + " channels of " +
+                      std::to_string(d.bits_per_channel()) + " bits does not fit signatures of " +
+                      std::to_string(channels()) + " channels of " + std::to_string(bits_per_channel()) + " bits");
+  }
+  denoiser_ = std::move(d);
 }
 
 inline void Model::set_channel(std::size_t c, Standardizer st, RbmStack stack) {
@@ -141,6 +155,8 @@ inline EncoderTrainReport Model::train(std::span<const MatrixView<const float>> 
   stacks_ = std::move(stacks);
   options_ = options;
   trained_ = true;
+  training_kernel_set_ = kernel_set_name(active_kernel_set());
+  denoiser_ = SignatureDenoiser();
   repack();
   return report;
 }
@@ -214,9 +230,55 @@ inline constexpr std::uint32_t kMaxModelFrames = 10000;
 inline constexpr std::uint32_t kMaxLayerSize = 1u << 16;
 }  // namespace detail
 
+namespace detail {
+inline constexpr std::size_t kModelHeaderBytes = 24;  // magic, version, size, CRC
+inline constexpr std::uint32_t kMaxModelSections = 16;
+inline constexpr std::uint32_t kMaxDenoiserHidden = 1u << 16;
+
+inline bool model_has_sections(const Model& m) noexcept {
+  return !m.training_kernel_set().empty() || m.has_denoiser();
+}
+
+inline void write_section(BinaryWriter& w, std::string_view tag, const std::string& payload) {
+  w.put_bytes(tag);
+  w.put_u64(payload.size());
+  w.put_bytes(payload);
+}
+
+inline std::string denoiser_payload(const SignatureDenoiser& d) {
+  BinaryWriter p;
+  p.put_u32(static_cast<std::uint32_t>(d.channels()));
+  p.put_u32(static_cast<std::uint32_t>(d.bits_per_channel()));
+  p.put_u32(static_cast<std::uint32_t>(d.hidden()));
+  const DenoiserTrainOptions& o = d.options();
+  p.put_u32(o.epochs);
+  p.put_u32(o.batch_size);
+  p.put_f32(o.learning_rate);
+  p.put_f32(o.momentum_initial);
+  p.put_f32(o.momentum_final);
+  p.put_u32(o.momentum_switch_epoch);
+  p.put_f32(o.weight_decay);
+  p.put_f32(o.init_stddev);
+  p.put_f32(o.corrupt_fraction);
+  p.put_u64(o.seed);
+  p.put_u8(d.trained() ? 1 : 0);
+  write_rbm(p, d.rbm());
+  return p.take();
+}
+
+// The bytes of the file, and where the encoder's part (the fingerprint's range) ends.
+inline std::string serialize_model_impl(const Model& m, std::size_t& encoder_end);
+}  // namespace detail
+
 inline std::string serialize_model(const Model& m) {
+  std::size_t end = 0;
+  return detail::serialize_model_impl(m, end);
+}
+
+inline std::string detail::serialize_model_impl(const Model& m, std::size_t& encoder_end) {
   BinaryWriter w;
-  put_file_header(w, kModelMagic, m.format_version());
+  const bool sections = detail::model_has_sections(m) || m.format_version() == kModelFormatVersion4;
+  put_file_header(w, kModelMagic, sections ? kModelFormatVersion4 : m.format_version());
   const LayoutSpec& lay = m.layout();
   w.put_string(lay.name);
   w.put_u32(static_cast<std::uint32_t>(lay.channels.size()));
@@ -256,10 +318,100 @@ inline std::string serialize_model(const Model& m) {
     detail::write_rbm(w, stack.bottom());
     for (std::size_t l = 1; l < stack.layer_count(); ++l) detail::write_rbm(w, stack.upper(l));
   }
+  encoder_end = w.bytes().size();
+  if (sections) {
+    const bool kset = !m.training_kernel_set().empty();
+    w.put_u32((kset ? 1u : 0u) + (m.has_denoiser() ? 1u : 0u));
+    if (kset) {
+      BinaryWriter p;
+      p.put_string(m.training_kernel_set());
+      detail::write_section(w, "KSET", p.take());
+    }
+    if (m.has_denoiser()) detail::write_section(w, "TRBM", detail::denoiser_payload(m.denoiser()));
+  }
   std::string bytes = w.take();
   seal_file(bytes);
   return bytes;
 }
+
+namespace detail {
+
+inline SignatureDenoiser read_denoiser(BinaryReader& r, const Model& m, std::size_t end) {
+  std::size_t at = r.position();
+  const std::uint32_t channels = r.u32("denoiser channels");
+  const std::uint32_t bits = r.u32("denoiser bits per channel");
+  if (channels != m.channels() || bits != m.bits_per_channel()) {
+    r.fail(at, "the denoiser is for " + std::to_string(channels) + " channels of " + std::to_string(bits) +
+                   " bits, the model's signatures have " + std::to_string(m.channels()) + " of " +
+                   std::to_string(m.bits_per_channel()));
+  }
+  at = r.position();
+  const std::uint32_t hidden = r.u32("denoiser hidden units");
+  if (hidden == 0 || hidden > kMaxDenoiserHidden) {
+    r.fail(at, "denoiser hidden units " + std::to_string(hidden) + " is not 1-" + std::to_string(kMaxDenoiserHidden));
+  }
+  const double floats = static_cast<double>(channels) * bits * hidden + channels * bits + hidden;
+  if (floats * 4.0 > static_cast<double>(end - r.position())) {
+    r.fail(at, "truncated: the denoiser's shape needs " + std::to_string(static_cast<unsigned long long>(floats * 4.0)) +
+                   " bytes of parameters, its section holds " + std::to_string(end - r.position()));
+  }
+  DenoiserTrainOptions o;
+  o.epochs = r.u32("denoiser epochs");
+  o.batch_size = r.u32("denoiser batch size");
+  o.learning_rate = read_option_f32(r, "denoiser learning rate");
+  o.momentum_initial = read_option_f32(r, "denoiser initial momentum");
+  o.momentum_final = read_option_f32(r, "denoiser final momentum");
+  o.momentum_switch_epoch = r.u32("denoiser momentum switch epoch");
+  o.weight_decay = read_option_f32(r, "denoiser weight decay");
+  o.init_stddev = read_option_f32(r, "denoiser init stddev");
+  o.corrupt_fraction = read_option_f32(r, "denoiser corrupt fraction");
+  o.seed = r.u64("denoiser seed");
+  const bool trained = read_flag(r, "denoiser trained flag") != 0;
+  SignatureDenoiser d(channels, bits, hidden);
+  BernoulliRbm rbm(static_cast<std::size_t>(channels) * bits, hidden);
+  read_rbm(r, rbm, "the denoiser");
+  d.set_parameters(std::move(rbm), o, trained);
+  return d;
+}
+
+inline void read_model_sections(BinaryReader& r, Model& m) {
+  std::size_t at = r.position();
+  const std::uint32_t count = r.u32("section count");
+  if (count > kMaxModelSections) {
+    r.fail(at, std::to_string(count) + " sections (at most " + std::to_string(kMaxModelSections) + ")");
+  }
+  bool seen_kset = false, seen_trbm = false;
+  for (std::uint32_t i = 0; i < count; ++i) {
+    at = r.position();
+    const std::string tag(r.bytes(4, "section tag"));
+    const std::uint64_t size = r.u64("section size");
+    if (size > r.remaining()) {
+      r.fail(at, "section '" + tag + "' claims " + std::to_string(size) + " bytes, only " +
+                     std::to_string(r.remaining()) + " remain");
+    }
+    const std::size_t end = r.position() + static_cast<std::size_t>(size);
+    if (tag == "KSET" && !seen_kset) {
+      seen_kset = true;
+      m.set_training_kernel_set(std::string(r.string(255, "kernel set")));
+    } else if (tag == "TRBM" && !seen_trbm) {
+      seen_trbm = true;
+      m.set_denoiser(read_denoiser(r, m, end));
+    } else if (tag == "KSET" || tag == "TRBM") {
+      r.fail(at, "section '" + tag + "' appears twice");
+    } else {
+      std::string shown;
+      for (const char ch : tag) shown += (ch >= 32 && ch < 127) ? ch : '?';
+      r.fail(at, "unknown section '" + shown + "' (written by a newer deepsig?)");
+    }
+    if (r.position() > end) r.fail(at, "section '" + tag + "' is shorter than its content");
+    if (r.position() < end) {
+      r.fail(r.position(), "section '" + tag + "' has " + std::to_string(end - r.position()) +
+                               " bytes its content does not account for");
+    }
+  }
+}
+
+}  // namespace detail
 
 inline Model parse_model_bytes(std::string_view bytes, const std::string& file) {
   BinaryReader r(bytes, file);
@@ -270,8 +422,8 @@ inline Model parse_model_bytes(std::string_view bytes, const std::string& file) 
                 "compiled with its MultiChannelEncoder type can load it (deepsig::load_model<Encoder>); retrain it "
                 "with this version to use it here");
     }
-    if (version != kModelFormatVersion2 && version != kModelFormatVersion3) {
-      r.fail(8, "unsupported model format version " + std::to_string(version) + " (this build reads versions 1 to 3)");
+    if (version != kModelFormatVersion2 && version != kModelFormatVersion3 && version != kModelFormatVersion4) {
+      r.fail(8, "unsupported model format version " + std::to_string(version) + " (this build reads versions 1 to 4)");
     }
     file_version = version;
   });
@@ -389,7 +541,12 @@ inline Model parse_model_bytes(std::string_view bytes, const std::string& file) 
     }
     m.set_channel(c, std::move(st), std::move(stack));
   }
-  r.expect_end("the last layer");
+  if (file_version == kModelFormatVersion4) {
+    detail::read_model_sections(r, m);
+    r.expect_end("the last section");
+  } else {
+    r.expect_end("the last layer");
+  }
   return m;
 }
 
@@ -496,10 +653,9 @@ E parse_encoder_v3(std::string_view bytes, const std::string& file) {
 }  // namespace detail
 
 inline std::uint32_t model_fingerprint(const Model& m) {
-  const std::string bytes = serialize_model(m);
-  std::uint32_t crc = 0;
-  for (std::size_t i = 0; i < 4; ++i) crc |= static_cast<std::uint32_t>(static_cast<std::uint8_t>(bytes[20 + i])) << (8 * i);
-  return crc;
+  std::size_t end = 0;
+  const std::string bytes = detail::serialize_model_impl(m, end);
+  return crc32(std::string_view(bytes).substr(detail::kModelHeaderBytes, end - detail::kModelHeaderBytes));
 }
 
 DEEPSIG_END_NAMESPACE
