@@ -19,17 +19,14 @@
 #include "deepsig/io/asf.hpp"
 #include "deepsig/io/bvh.hpp"
 #include "deepsig/io/file.hpp"
+#include "viz/markup_checks.hpp"
 
 using namespace deepsig;
 namespace fs = std::filesystem;
 
 namespace {
 
-std::size_t count(const std::string& s, const std::string& what) {
-  std::size_t n = 0;
-  for (std::size_t at = s.find(what); at != std::string::npos; at = s.find(what, at + 1)) ++n;
-  return n;
-}
+using viz_test::count;
 
 /// Elements outside <script> and <style> are closed in order, void elements (meta) aside; one
 /// root <html>; the script and style bodies hold no "</" that would end them early.
