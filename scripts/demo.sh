@@ -25,7 +25,7 @@ set -x
 # Do Hamming distances of signatures follow the DTW distances of the motions? (and pictures)
 "$deepsig" eval correlation --model out/sample.dsm data/cmu/amc --svg out/correlation.svg
 # Repair a channel: the left arm of 16_05 rebuilt from the other clips' motion (the clip itself
-# is passed over), drawn above the original.
+# is passed over), drawn over the original.
 "$deepsig" reconstruct --db out/sample.dsdb --model out/sample.dsm data/cmu/amc/16_05.amc --channel left_arm \
   -o out/16_05_left_arm.amc --stick out/reconstruct.svg
 "$deepsig" convert data/cmu/amc/02_01.amc out/02_01.bvh

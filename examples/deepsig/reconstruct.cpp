@@ -231,7 +231,8 @@ int cmd_reconstruct(const Args& a) {
       deepsig::write_files_atomic(files);
     }
   }
-  // Pictures: the original clip above the repaired one, the same frames (the paper's figure 12).
+  // Pictures: the repaired clip drawn over the original (the paper's figure 12), and a page that
+  // plays both side by side.
   const auto stick = a.value("stick");
   const auto html = a.value("html");
   if (stick || html) {
@@ -245,7 +246,7 @@ int cmd_reconstruct(const Args& a) {
       deepsig::StickSvgOptions so;
       so.title = title;
       so.poses = 8;
-      deepsig::write_file_atomic(*stick, deepsig::stick_svg(rows, so));
+      deepsig::write_file_atomic(*stick, deepsig::stick_overlay_svg(rows[0], rows[1], so));
       std::fprintf(stderr, "reconstruct: wrote %s\n", stick->c_str());
     }
     if (html) {

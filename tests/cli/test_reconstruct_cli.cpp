@@ -95,7 +95,7 @@ TEST(ReconstructCli, RepairsTheLeftArmAndLeavesTheRestAlone) {
   EXPECT_EQ(count(h.out, "{\"segment\": "), count(h.out, "\"signature\": ")) << h.out;
   EXPECT_EQ(read_amc(out2, sk, 1.0 / 120.0).frames(), before.frames());
 
-  // Plain text, and the pictures: the original above the repaired clip, the same frames.
+  // Plain text, and the pictures: the repaired clip drawn over the original, and the page.
   const fs::path out3 = t.dir / "16_15_text.amc", strip = t.dir / "fixed.svg", page = t.dir / "fixed.html";
   const CliResult p = run_cli("reconstruct --db " + t.db + " --model " + t.model + " " + sample("cmu/amc/16_15.amc") +
                                   " --channel right_leg -o " + quoted(out3) + " --stick " + quoted(strip) + " --html " +
@@ -105,10 +105,15 @@ TEST(ReconstructCli, RepairsTheLeftArmAndLeavesTheRestAlone) {
   EXPECT_NE(p.out.find("repaired channel right_leg of "), std::string::npos) << p.out;
   EXPECT_NE(p.out.find("wrote " + out3.string()), std::string::npos) << p.out;
   const std::string svg = slurp(strip);
-  EXPECT_EQ(count(svg, "<g class=\"motion\">"), 2u);
-  EXPECT_EQ(count(svg, "<g class=\"pose\">"), 16u) << "8 poses a row";
-  EXPECT_NE(svg.find(">original: 16_15.amc frames 1-" + std::to_string(before.frames()) + "</text>"), std::string::npos);
-  EXPECT_NE(svg.find(">right_leg repaired (denoiser): 16_15_text.amc frames 1-"), std::string::npos);
+  EXPECT_EQ(count(svg, "<g class=\"overlay\">"), 1u);
+  EXPECT_EQ(count(svg, "<g class=\"pose\">"), 8u);
+  EXPECT_EQ(count(svg, "<path class=\"under\""), 8u);
+  EXPECT_EQ(count(svg, "<path class=\"over\""), 8u);
+  const std::string n = std::to_string(before.frames());
+  EXPECT_NE(svg.find(">right_leg repaired (denoiser): 16_15_text.amc frames 1-" + n + " (blue) over original: 16_15.amc frames 1-" +
+                     n + " (grey)</text>"),
+            std::string::npos)
+      << svg.substr(0, 600);
   const std::string html = slurp(page);
   EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
   EXPECT_EQ(count(html, "{\"caption\": "), 2u);
@@ -135,7 +140,9 @@ TEST(ReconstructCli, MistakesAreOneLineAndWriteNothing) {
     const CliResult r = run_cli(base + c.args, t.dir);
     EXPECT_EQ(r.status, c.status) << c.args << "\n" << r.err;
     EXPECT_EQ(r.err.rfind("deepsig: error: " + c.message, 0), 0u) << c.args << "\n" << r.err;
-    if (c.status == 2) EXPECT_EQ(count(r.err, "\n"), 1u) << r.err;
+    if (c.status == 2) {
+      EXPECT_EQ(count(r.err, "\n"), 1u) << r.err;
+    }
   }
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(t.dir / "never.bvh"));

@@ -217,6 +217,64 @@ TEST(StickSvg, EmptyAndInvalidInputThrow) {
   EXPECT_THROW((void)choose_side_view(w.skeleton, {}), std::invalid_argument);
 }
 
+/// The d attributes of the <path class="KIND"> elements of doc, in order.
+std::vector<std::string> paths_of(const std::string& doc, const std::string& kind) {
+  std::vector<std::string> out;
+  const std::string open = "<path class=\"" + kind + "\" d=\"";
+  for (std::size_t at = doc.find(open); at != std::string::npos; at = doc.find(open, at + 1)) {
+    const std::size_t from = at + open.size();
+    out.push_back(doc.substr(from, doc.find('"', from) - from));
+  }
+  return out;
+}
+
+TEST(StickOverlay, DrawsTheSecondMotionOverTheFirstAndOnlyWhatDiffersShows) {
+  const Sample& w = walk();
+  const FrameRange r = all_frames(w.motion);
+  // The same motion over itself: every pose's two paths are the same.
+  const std::string same = stick_overlay_svg({&w.skeleton, &w.motion, r, "original"}, {&w.skeleton, &w.motion, r, "copy"});
+  expect_well_formed(same);
+  EXPECT_EQ(count(same, "<g class=\"overlay\">"), 1u);
+  EXPECT_EQ(count(same, "<g class=\"pose\">"), 5u);
+  EXPECT_EQ(paths_of(same, "under"), paths_of(same, "over"));
+  EXPECT_NE(same.find(">copy (blue) over original (grey)</text>"), std::string::npos);
+
+  // The left arm raised: the over paths differ from the under ones, by the arm's bones only.
+  Motion raised = w.motion;
+  const std::size_t humerus = *w.skeleton.find_joint("lhumerus");
+  for (std::size_t d = 0; d < w.skeleton.dof_count(); ++d)
+    if (w.skeleton.dof_joint(d) == humerus)
+      for (std::size_t f = 0; f < raised.frames(); ++f) raised(f, d) += 60.0;
+  StickSvgOptions o;
+  o.poses = 8;
+  const std::string moved = stick_overlay_svg({&w.skeleton, &w.motion, r, "original"}, {&w.skeleton, &raised, r, "raised"}, o);
+  expect_well_formed(moved);
+  const auto under = paths_of(moved, "under"), over = paths_of(moved, "over");
+  ASSERT_EQ(under.size(), 8u);
+  ASSERT_EQ(over.size(), 8u);
+  for (std::size_t i = 0; i < 8; ++i) {
+    EXPECT_NE(under[i], over[i]) << "pose " << i;
+    // Same number of bones, most of them (all but the arm's) in the same place.
+    EXPECT_EQ(count(under[i], "M"), count(over[i], "M"));
+    std::size_t same_bones = 0;
+    for (std::size_t at = over[i].find('M'); at != std::string::npos; at = over[i].find('M', at + 1)) {
+      const std::string bone = over[i].substr(at, over[i].find('M', at + 1) - at);
+      same_bones += under[i].find(bone) != std::string::npos ? 1 : 0;
+    }
+    EXPECT_GT(same_bones, count(over[i], "M") * 2 / 3) << "pose " << i;
+  }
+
+  // Other frames, or no motion: refused.
+  const FrameRange half{0, r.last / 2};
+  EXPECT_THROW((void)stick_overlay_svg({&w.skeleton, &w.motion, r, "a"}, {&w.skeleton, &w.motion, half, "b"}),
+               std::invalid_argument);
+  EXPECT_THROW((void)stick_overlay_svg({&w.skeleton, &w.motion, r, "a"}, {&w.skeleton, nullptr, r, "b"}),
+               std::invalid_argument);
+  o.poses = 0;
+  EXPECT_THROW((void)stick_overlay_svg({&w.skeleton, &w.motion, r, "a"}, {&w.skeleton, &w.motion, r, "b"}, o),
+               std::invalid_argument);
+}
+
 TEST(StickFrames, EvenlySpacedWithBothEnds) {
   EXPECT_EQ(evenly_spaced_frames({10, 50}, 5), (std::vector<std::uint32_t>{10, 20, 30, 40, 50}));
   EXPECT_EQ(evenly_spaced_frames({10, 12}, 5), (std::vector<std::uint32_t>{10, 11, 12}));

@@ -34,6 +34,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "deepsig/config.hpp"
@@ -123,6 +124,18 @@ struct StickSvgOptions {
 /// Throws std::invalid_argument if `clips` is empty, options.poses or figure_px is 0, or a clip
 /// is invalid as for stick_track.
 inline std::string stick_svg(std::span<const StickClip> clips, const StickSvgOptions& options = {});
+
+/// Two motions of one skeleton drawn over each other, as the paper's figure 12 draws a repaired
+/// channel over the original: one `<g class="overlay">` row of options.poses poses, each a
+/// `<g class="pose">` with `under`'s bones in wide light grey (`<path class="under">`) and
+/// `over`'s in the figures' blue on top (`<path class="over">`), both seen in under's view and
+/// placed by under's extent, so only what differs shows. Throws std::invalid_argument as
+/// stick_svg, or if the two clips' ranges or joint counts differ.
+inline std::string stick_overlay_svg(const StickClip& under, const StickClip& over, const StickSvgOptions& options = {});
+
+namespace detail {
+inline StickTrack stick_track_in_view(const StickClip& clip, std::span<const std::uint32_t> frames, const SideView* view);
+}  // namespace detail
 
 // ---- implementation ------------------------------------------------------------------------
 
@@ -262,13 +275,20 @@ inline std::vector<std::uint32_t> evenly_spaced_frames(FrameRange range, std::si
 }
 
 inline StickTrack stick_track(const StickClip& clip, std::span<const std::uint32_t> frames) {
+  return detail::stick_track_in_view(clip, frames, nullptr);
+}
+
+namespace detail {
+
+// stick_track, seen in `view` when it is given (so that two motions can share one view).
+inline StickTrack stick_track_in_view(const StickClip& clip, std::span<const std::uint32_t> frames, const SideView* view) {
   detail::stick_check(clip);
   const Skeleton& s = *clip.skeleton;
   const std::vector<Vec3> pos = range_positions(s, *clip.motion, clip.range);
   StickTrack t;
   t.joints = s.joint_count();
   t.bones = skeleton_bones(s);
-  t.view = choose_side_view(s, pos);
+  t.view = view != nullptr ? *view : choose_side_view(s, pos);
   t.frames.assign(frames.begin(), frames.end());
   t.points.reserve(frames.size() * t.joints * 2);
   bool first = true;
@@ -289,6 +309,90 @@ inline StickTrack stick_track(const StickClip& clip, std::span<const std::uint32
     }
   }
   return t;
+}
+
+// The horizontal extent [lo, hi] of pose i of t, in body heights.
+inline std::pair<double, double> stick_pose_extent(const StickTrack& t, std::size_t i) {
+  double lo = 0.0, hi = 0.0;
+  for (std::size_t j = 0; j < t.joints; ++j) {
+    const double x = t.points[2 * (i * t.joints + j)];
+    lo = j == 0 ? x : (std::min)(lo, x);
+    hi = j == 0 ? x : (std::max)(hi, x);
+  }
+  return {lo, hi};
+}
+
+// The SVG path of pose i of t: its bones as line segments, x0 the pixel of x = 0, ground_y the
+// pixel row of y = 0.
+inline std::string stick_pose_path(const StickTrack& t, std::size_t i, double x0, double ground_y, double scale) {
+  std::string d;
+  char num[96];
+  for (const Bone& b : t.bones) {
+    const double* p = &t.points[2 * (i * t.joints + b.parent)];
+    const double* c = &t.points[2 * (i * t.joints + b.child)];
+    std::snprintf(num, sizeof num, "M%.1f %.1fL%.1f %.1f", x0 + p[0] * scale, ground_y - p[1] * scale, x0 + c[0] * scale,
+                  ground_y - c[1] * scale);
+    d += num;
+  }
+  return d;
+}
+
+}  // namespace detail
+
+inline std::string stick_overlay_svg(const StickClip& under, const StickClip& over, const StickSvgOptions& options) {
+  if (options.poses == 0 || options.figure_px == 0)
+    throw std::invalid_argument("stick_overlay_svg: poses and figure size must be positive");
+  detail::stick_check(under);
+  detail::stick_check(over);
+  if (under.range != over.range || under.skeleton->joint_count() != over.skeleton->joint_count()) {
+    throw std::invalid_argument("stick_overlay_svg: the two motions must have the same frames and joints");
+  }
+  const double scale = static_cast<double>(options.figure_px);
+  const std::size_t pad = 10, line = 18, label_h = 14;
+  const std::size_t title_h = options.title.empty() ? 0 : line + 4;
+  const std::vector<std::uint32_t> frames = evenly_spaced_frames(under.range, options.poses);
+  const StickTrack tu = stick_track(under, frames);
+  const StickTrack to = detail::stick_track_in_view(over, frames, &tu.view);
+  double widest = 0.4, top = 1.0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto [lu, hu] = detail::stick_pose_extent(tu, i);
+    const auto [lo, ho] = detail::stick_pose_extent(to, i);
+    widest = (std::max)(widest, (std::max)(hu, ho) - (std::min)(lu, lo));
+  }
+  top = (std::max)({top, tu.max_y, to.max_y});
+  const std::size_t cell_w = static_cast<std::size_t>(std::ceil(widest * scale)) + 2 * pad;
+  const std::size_t figure_h = static_cast<std::size_t>(std::ceil(top * scale));
+  const std::string caption = over.caption + " (blue) over " + under.caption + " (grey)";
+  const std::size_t width = (std::max)({pad + frames.size() * cell_w + pad, pad + 7 * caption.size() + pad,
+                                        pad + 8 * options.title.size() + pad});
+  const std::size_t height = pad + title_h + line + figure_h + 4 + label_h + 2 * pad;
+
+  std::string out = detail::svg_header(width, height);
+  if (!options.title.empty()) out += detail::svg_text(pad, pad + 14, options.title, " font-weight=\"bold\"");
+  std::size_t y = pad + title_h;
+  out += "<g class=\"overlay\">\n";
+  out += detail::svg_text(pad, y + 13, caption);
+  y += line;
+  const std::size_t ground_y = y + figure_h;
+  out += "<line x1=\"" + std::to_string(pad) + "\" y1=\"" + std::to_string(ground_y) + "\" x2=\"" +
+         std::to_string(pad + frames.size() * cell_w) + "\" y2=\"" + std::to_string(ground_y) +
+         "\" stroke=\"#bbbbbb\" stroke-width=\"1\"/>\n";
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    // Both poses placed by the original's extent, so what moved shows as an offset.
+    const auto [lo, hi] = detail::stick_pose_extent(tu, i);
+    const double cx = static_cast<double>(pad + i * cell_w) + 0.5 * static_cast<double>(cell_w);
+    const double x0 = cx - 0.5 * (lo + hi) * scale;
+    const double gy = static_cast<double>(ground_y);
+    out += "<g class=\"pose\">\n<path class=\"under\" d=\"" + detail::stick_pose_path(tu, i, x0, gy, scale) +
+           "\" fill=\"none\" stroke=\"#aaaaaa\" stroke-width=\"4\" stroke-linecap=\"round\" stroke-linejoin=\"round\"/>\n";
+    out += "<path class=\"over\" d=\"" + detail::stick_pose_path(to, i, x0, gy, scale) +
+           "\" fill=\"none\" stroke=\"#1f3a93\" stroke-width=\"2\" stroke-linecap=\"round\" stroke-linejoin=\"round\"/>\n";
+    out += detail::svg_text(pad + i * cell_w + cell_w / 2, ground_y + 4 + 10, "frame " + std::to_string(frames[i] + 1),
+                            " font-size=\"10\" fill=\"#555555\" text-anchor=\"middle\"");
+    out += "</g>\n";
+  }
+  out += "</g>\n</svg>\n";
+  return out;
 }
 
 inline std::string stick_svg(std::span<const StickClip> clips, const StickSvgOptions& options) {
@@ -313,12 +417,7 @@ inline std::string stick_svg(std::span<const StickClip> clips, const StickSvgOpt
     r.track = stick_track(c, evenly_spaced_frames(c.range, options.poses));
     double widest = 0.4;  // body heights, so a pose seen edge-on still gets a cell
     for (std::size_t i = 0; i < r.track.frames.size(); ++i) {
-      double lo = 0.0, hi = 0.0;
-      for (std::size_t j = 0; j < r.track.joints; ++j) {
-        const double x = r.track.points[2 * (i * r.track.joints + j)];
-        lo = j == 0 ? x : (std::min)(lo, x);
-        hi = j == 0 ? x : (std::max)(hi, x);
-      }
+      const auto [lo, hi] = detail::stick_pose_extent(r.track, i);
       widest = (std::max)(widest, hi - lo);
     }
     r.cell_w = static_cast<std::size_t>(std::ceil(widest * scale)) + 2 * pad;
@@ -333,7 +432,6 @@ inline std::string stick_svg(std::span<const StickClip> clips, const StickSvgOpt
   std::string out = detail::svg_header(width, height);
   if (!options.title.empty()) out += detail::svg_text(pad, pad + 14, options.title, " font-weight=\"bold\"");
   std::size_t y = pad + title_h;
-  char num[96];
   for (std::size_t ri = 0; ri < rows.size(); ++ri) {
     const Row& r = rows[ri];
     const StickTrack& t = r.track;
@@ -346,23 +444,10 @@ inline std::string stick_svg(std::span<const StickClip> clips, const StickSvgOpt
            "\" stroke=\"#bbbbbb\" stroke-width=\"1\"/>\n";
     for (std::size_t i = 0; i < t.frames.size(); ++i) {
       // Each pose centred in its cell by its own horizontal extent.
-      double lo = 0.0, hi = 0.0;
-      for (std::size_t j = 0; j < t.joints; ++j) {
-        const double x = t.points[2 * (i * t.joints + j)];
-        lo = j == 0 ? x : (std::min)(lo, x);
-        hi = j == 0 ? x : (std::max)(hi, x);
-      }
+      const auto [lo, hi] = detail::stick_pose_extent(t, i);
       const double cx = static_cast<double>(pad + i * r.cell_w) + 0.5 * static_cast<double>(r.cell_w);
       const double x0 = cx - 0.5 * (lo + hi) * scale;
-      std::string d;
-      for (const Bone& b : t.bones) {
-        const double* p = &t.points[2 * (i * t.joints + b.parent)];
-        const double* c = &t.points[2 * (i * t.joints + b.child)];
-        const double gy = static_cast<double>(ground_y);
-        std::snprintf(num, sizeof num, "M%.1f %.1fL%.1f %.1f", x0 + p[0] * scale, gy - p[1] * scale, x0 + c[0] * scale,
-                      gy - c[1] * scale);
-        d += num;
-      }
+      const std::string d = detail::stick_pose_path(t, i, x0, static_cast<double>(ground_y), scale);
       out += "<g class=\"pose\">\n<path d=\"" + d +
              "\" fill=\"none\" stroke=\"#1f3a93\" stroke-width=\"2\" stroke-linecap=\"round\" stroke-linejoin=\"round\"/>\n";
       out += detail::svg_text(pad + i * r.cell_w + r.cell_w / 2, ground_y + 4 + 10, "frame " + std::to_string(t.frames[i] + 1),
