@@ -27,7 +27,7 @@
 // in feature order (a reordered list is a different model), the joints of positions features,
 // the feature kind and the frames per segment; model_fingerprint covers all of them. All fields
 // little-endian, fixed width:
-//   bytes 8 "DSIGMODL", u32 version (2 or 3), u64 file size, u32 CRC-32 of every later byte, u32 flags (0)
+//   bytes 8 "DSIGMODL", u32 version (2, 3 or 4), u64 file size, u32 CRC-32 of every later byte, u32 flags (0)
 //   layout   string name; u32 C; per channel: string name, u32 D, D x (string bone, u8 kind
 //            0..5 = tx ty tz rx ry rz), D x f32 velocity weight, u32 J, J x string joint
 //   features u8 kind (1 angles, 2 positions), u32 frames
