@@ -227,7 +227,8 @@ int cmd_reconstruct(const Args& a) {
       // No skeleton beside OUT: write it too, so that OUT opens as it is (both files or neither).
       fs::path asf_out = out;
       asf_out.replace_extension(".asf");
-      const std::vector<deepsig::FileWrite> files{{asf_out, deepsig::write_asf(l.clip.skeleton)}, {out, amc}};
+      const std::string asf_text = deepsig::write_asf(l.clip.skeleton);  // FileWrite only views its bytes
+      const std::vector<deepsig::FileWrite> files{{asf_out, asf_text}, {out, amc}};
       deepsig::write_files_atomic(files);
     }
   }
