@@ -9,13 +9,6 @@
 
 namespace cli {
 
-/// Database clip `id` read from the path the database holds (cached in `clips`), its AMC's ASF
-/// found beside it or else `asf`; input_error, one line, when it cannot be read or no longer has
-/// the frames the database indexed. Defined in query.cpp (which --html and --stick of `deepsig
-/// query` use too).
-const deepsig::Clip& database_clip(const deepsig::MotionDatabase& db, std::uint32_t id, const std::optional<fs::path>& asf,
-                                   std::map<std::uint32_t, deepsig::Clip>& clips, AsfCache& asfs);
-
 namespace {
 
 // The database clip that is the query file itself (same file after resolving the path), if any.
@@ -76,7 +69,7 @@ int cmd_match(const Args& a) {
     for (std::size_t r = 0; r < hits.size(); ++r) {
       const deepsig::ClipMatch& h = hits[r];
       const deepsig::FrameRange fr{db.segment(h.first_segment).first, db.segment(h.last_segment).last};
-      const deepsig::Clip& c = database_clip(db, h.clip, asf, clips, asfs);
+      const deepsig::Clip& c = database_clip(db, h.clip, asf, clips, asfs, "cannot draw the results");
       sec.clips.push_back({&c.skeleton, &c.motion, fr,
                            "rank " + std::to_string(r + 1) + ", cost " + json_number(h.cost) + ": " +
                                clip_frames(db.clip(h.clip).path, fr)});

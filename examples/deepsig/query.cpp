@@ -47,7 +47,8 @@ std::string clip_frames(const std::string& path, deepsig::FrameRange r) {
 }
 
 const deepsig::Clip& database_clip(const deepsig::MotionDatabase& db, std::uint32_t id, const std::optional<fs::path>& asf,
-                                   std::map<std::uint32_t, deepsig::Clip>& clips, AsfCache& asfs) {
+                                   std::map<std::uint32_t, deepsig::Clip>& clips, AsfCache& asfs,
+                                   const std::string& purpose) {
   if (const auto it = clips.find(id); it != clips.end()) return it->second;
   const deepsig::ClipInfo& info = db.clip(id);
   // An AMC finds its ASF beside it, as when it was indexed; --asf is the fallback (index --asf).
@@ -60,10 +61,10 @@ const deepsig::Clip& database_clip(const deepsig::MotionDatabase& db, std::uint3
     std::string why = e.what();
     for (char& ch : why)
       if (ch == '\n' || ch == '\r') ch = ' ';
-    throw input_error("cannot draw the results: clip " + info.path + " of the database cannot be read (" + why + ")");
+    throw input_error(purpose + ": clip " + info.path + " of the database cannot be read (" + why + ")");
   }
   if (l.clip.motion.frames() != info.frames) {
-    throw input_error("cannot draw the results: " + info.path + " has " + std::to_string(l.clip.motion.frames()) +
+    throw input_error(purpose + ": " + info.path + " has " + std::to_string(l.clip.motion.frames()) +
                       " frames, the database indexed " + std::to_string(info.frames) + " (changed since indexing?)");
   }
   return clips.emplace(id, std::move(l.clip)).first->second;
@@ -192,7 +193,7 @@ int cmd_query(const Args& a) {
       sec.clips.push_back({&self.skeleton, &self.motion, ranges[s], "query: " + clip_frames(file, ranges[s])});
       for (std::size_t r = 0; r < (std::min)(all_shown[s], k); ++r) {
         const deepsig::SegmentInfo seg = db.segment(all_hits[s][r].id);
-        const deepsig::Clip& c = database_clip(db, seg.clip, asf, clips, asfs);
+        const deepsig::Clip& c = database_clip(db, seg.clip, asf, clips, asfs, "cannot draw the results");
         char dist[32];
         std::snprintf(dist, sizeof dist, "%g", all_hits[s][r].distance);
         const deepsig::FrameRange fr{seg.first, seg.last};

@@ -8,6 +8,8 @@
 #include <deepsig/viz/svg.hpp>
 
 #include <cstdint>
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,6 +23,14 @@ int eval_reconstruction(const Args& a, const std::vector<std::string>& data);
 /// input_error unless `db` was indexed with `model` (fingerprint, layout and signature shape).
 void check_database_model(const deepsig::MotionDatabase& db, const deepsig::Model& model, const std::string& db_path,
                           const std::string& model_path);
+
+/// Database clip `id` read from the path the database holds (cached in `clips`), its AMC's ASF
+/// found beside it or else `asf`; input_error, one line starting with `purpose` ("cannot draw
+/// the results"), when it cannot be read or no longer has the frames the database indexed.
+/// Defined in query.cpp; query, match and reconstruct use it.
+const deepsig::Clip& database_clip(const deepsig::MotionDatabase& db, std::uint32_t id, const std::optional<fs::path>& asf,
+                                   std::map<std::uint32_t, deepsig::Clip>& clips, AsfCache& asfs,
+                                   const std::string& purpose);
 
 /// "16_15.amc frames 66-135": the file name of `path` and `r` 1-based, inclusive (captions).
 std::string clip_frames(const std::string& path, deepsig::FrameRange r);

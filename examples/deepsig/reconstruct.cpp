@@ -22,41 +22,24 @@ double since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-// The database's clips, read when first needed and bound to the model's layout.
+// The database's clips (database_clip), each bound to the model's layout when first needed.
 class DatabaseClips {
  public:
   DatabaseClips(const deepsig::MotionDatabase& db, const deepsig::Model& model, std::optional<fs::path> asf)
       : db_(db), model_(model), asf_(std::move(asf)) {}
 
-  struct Entry {
-    Loaded loaded;
-    std::unique_ptr<deepsig::BoundLayout> bound;
-  };
-
-  const Entry& get(std::uint32_t clip) {
-    auto it = entries_.find(clip);
-    if (it != entries_.end()) return *it->second;
-    const deepsig::ClipInfo& info = db_.clip(clip);
-    auto e = std::make_unique<Entry>();
-    std::optional<fs::path> use_asf;
-    if (asf_ && lower_extension(info.path) == "amc" && !deepsig::find_asf_for_amc(info.path)) use_asf = asf_;
-    try {
-      e->loaded = load_clip(info.path, use_asf, info.fps > 0.0 ? info.fps : 120.0, cache_);
-      e->bound = std::make_unique<deepsig::BoundLayout>(model_.layout(), e->loaded.clip.skeleton, false);
-    } catch (const deepsig::error& err) {
-      throw input_error("clip " + info.path + " of the database cannot be used to repair (" + err.what() + ")");
-    }
-    if (e->loaded.clip.motion.frames() != info.frames) {
-      throw input_error(info.path + " has " + std::to_string(e->loaded.clip.motion.frames()) +
-                        " frames, the database indexed " + std::to_string(info.frames) +
-                        " (the file changed since `deepsig index`)");
-    }
-    return *entries_.emplace(clip, std::move(e)).first->second;
-  }
-
   deepsig::DonorClip donor(std::uint32_t clip) {
-    const Entry& e = get(clip);
-    return {&e.loaded.clip.motion, e.bound.get(), &e.loaded.clip.skeleton};
+    const deepsig::Clip& c = database_clip(db_, clip, asf_, clips_, cache_, "cannot repair from the database");
+    auto it = bound_.find(clip);
+    if (it == bound_.end()) {
+      try {
+        it = bound_.emplace(clip, std::make_unique<deepsig::BoundLayout>(model_.layout(), c.skeleton, false)).first;
+      } catch (const deepsig::error& err) {
+        throw input_error("cannot repair from the database: clip " + db_.clip(clip).path + " does not fit the model (" +
+                          err.what() + ")");
+      }
+    }
+    return {&c.motion, it->second.get(), &c.skeleton};
   }
 
  private:
@@ -64,7 +47,8 @@ class DatabaseClips {
   const deepsig::Model& model_;
   std::optional<fs::path> asf_;
   AsfCache cache_;
-  std::map<std::uint32_t, std::unique_ptr<Entry>> entries_;
+  std::map<std::uint32_t, deepsig::Clip> clips_;
+  std::map<std::uint32_t, std::unique_ptr<deepsig::BoundLayout>> bound_;
 };
 
 std::size_t channel_index(const deepsig::Model& model, const std::string& name) {
@@ -354,16 +338,16 @@ int eval_reconstruction(const Args& a, const std::vector<std::string>& data) {
     cos_sum[c].assign(model.layout().channels[c].dofs.size(), 0.0);
   }
   for (std::size_t clip = 0; clip < db.clip_count(); ++clip) {
-    const auto& e = clips.get(static_cast<std::uint32_t>(clip));
-    deepsig::FeatureExtractor fx(model.layout(), model.features(), e.loaded.clip.skeleton);
+    const deepsig::DonorClip e = clips.donor(static_cast<std::uint32_t>(clip));
+    deepsig::FeatureExtractor fx(model.layout(), model.features(), *e.skeleton);
     const auto [first, end] = db.clip_segments(clip);
     std::vector<deepsig::FrameRange> ranges;
     for (std::uint32_t s = first; s < end; ++s) ranges.push_back({db.segment(s).first, db.segment(s).last});
     deepsig::FeatureSet set(fx.input_sizes());
-    fx.extract_all(e.loaded.clip.motion, ranges, set);
+    fx.extract_all(*e.motion, ranges, set);
     db_features.push_back(std::move(set));
     db_first.push_back(first);
-    const deepsig::Motion& m = e.loaded.clip.motion;
+    const deepsig::Motion& m = *e.motion;
     for (std::size_t c = 0; c < model.channels(); ++c) {
       const auto cols = e.bound->channel_dofs(c);
       for (std::size_t k = 0; k < cols.size(); ++k) {
