@@ -9,11 +9,15 @@
 #include "isa/kernel_sets.hpp"
 
 #include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <limits>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -230,12 +234,21 @@ template <class S>
 void check_threads_bit_identical(Form f, std::size_t m, std::size_t n, std::size_t k, unsigned seed) {
   std::mt19937 rng(seed);
   Problem<S> p(f, m, n, k, rng);
-  Matrix<S> c1 = p.pc, c2 = p.pc, c3 = p.pc;
+  Matrix<S> c1 = p.pc, c2 = p.pc, c3 = p.pc, c4 = p.pc, c5 = p.pc;
   run_fast<S>(f, p.a, p.b, c1.view().block(1, 2, m, n), S(0.75), S(-0.5), {1});
   run_fast<S>(f, p.a, p.b, c2.view().block(1, 2, m, n), S(0.75), S(-0.5), {2});
   run_fast<S>(f, p.a, p.b, c3.view().block(1, 2, m, n), S(0.75), S(-0.5), {3});
+  // Reusable workers split from a lower size than per-call threads: these shapes split here
+  // even where the per-call runs above stay on the caller.
+  deepsig::GemmWorkers w2(2), w3(3);
+  const auto splits = dg::parallel_products().load();
+  run_fast<S>(f, p.a, p.b, c4.view().block(1, 2, m, n), S(0.75), S(-0.5), {2, &w2});
+  run_fast<S>(f, p.a, p.b, c5.view().block(1, 2, m, n), S(0.75), S(-0.5), {3, &w3});
+  EXPECT_EQ(dg::parallel_products().load(), splits + 2) << "the worker runs must split";
   EXPECT_TRUE(c1 == c2) << name(f) << " " << m << "x" << n << "x" << k << ": 1 vs 2 threads differ";
   EXPECT_TRUE(c1 == c3) << name(f) << " " << m << "x" << n << "x" << k << ": 1 vs 3 threads differ";
+  EXPECT_TRUE(c1 == c4) << name(f) << " " << m << "x" << n << "x" << k << ": 1 thread vs 2 workers differ";
+  EXPECT_TRUE(c1 == c5) << name(f) << " " << m << "x" << n << "x" << k << ": 1 thread vs 3 workers differ";
   // And the threaded result is still right.
   Matrix<S> want = p.pc;
   run_reference<S>(f, p.a, p.b, want.view().block(1, 2, m, n), S(0.75), S(-0.5));
@@ -479,14 +492,65 @@ TEST_P(Gemm, ParallelProductsAreCounted) {
   fill_random(a.view(), rng);
   fill_random(b.view(), rng);
   auto& counter = dg::parallel_products();
+  deepsig::GemmWorkers workers(2);
   const auto before = counter.load();
   deepsig::gemm_nn(a, b, c, 1.0f, 0.0f, GemmOptions{1});
   EXPECT_EQ(counter.load(), before);
+  deepsig::gemm_nn(a, b, c, 1.0f, 0.0f, GemmOptions{2, &workers});
+  EXPECT_EQ(counter.load(), before + 1);
+  // Without workers the same product stays on the caller (starting threads would cost more);
+  // one above 2^25 multiply-adds splits.
   deepsig::gemm_nn(a, b, c, 1.0f, 0.0f, GemmOptions{2});
   EXPECT_EQ(counter.load(), before + 1);
+  Matrix<float> la(240, 750), lc(240, 200);
+  fill_random(la.view(), rng);
+  deepsig::gemm_nn(la, b, lc, 1.0f, 0.0f, GemmOptions{2});
+  EXPECT_EQ(counter.load(), before + 2);
   Matrix<float> sa(5, 7), sb(7, 3), sc(5, 3);
-  deepsig::gemm_nn(sa, sb, sc, 1.0f, 0.0f, GemmOptions{2});  // too small to split
-  EXPECT_EQ(counter.load(), before + 1);
+  deepsig::gemm_nn(sa, sb, sc, 1.0f, 0.0f, GemmOptions{2, &workers});  // too small to split
+  EXPECT_EQ(counter.load(), before + 2);
+}
+
+// GemmWorkers hands out every task index exactly once per run, back to back (the workers
+// catch the next run while spinning) and after pauses longer than the spin (they are asleep
+// on the condition variable and must be woken), with spinning off, and with fewer tasks than
+// workers; products through the same workers stay bit-identical to one thread.
+TEST(GemmWorkers, EveryTaskRunsOncePerCallAwakeOrAsleep) {
+  using namespace std::chrono_literals;
+  for (const auto spin : {0us, 100us}) {
+    deepsig::GemmWorkers w(3, spin);
+    ASSERT_EQ(w.size(), 3u);
+    std::array<std::atomic<int>, 3> hits{};
+    std::atomic<int> off_caller{0};
+    const auto caller = std::this_thread::get_id();
+    int want[3] = {0, 0, 0};
+    for (int call = 0; call < 600; ++call) {
+      const std::size_t count = 1 + static_cast<std::size_t>(call % 3);
+      w.run(count, [&](std::size_t i) {
+        hits[i].fetch_add(1);
+        if (std::this_thread::get_id() != caller) off_caller.fetch_add(1);
+      });
+      for (std::size_t i = 0; i < count; ++i) ++want[i];
+      if (call % 50 == 49) std::this_thread::sleep_for(2ms);  // let the workers fall asleep
+      for (std::size_t i = 0; i < 3; ++i) ASSERT_EQ(hits[i].load(), want[i]) << "call " << call << " task " << i;
+    }
+    EXPECT_EQ(off_caller.load(), want[1] + want[2]) << "tasks 1 and 2 run on the worker threads";
+  }
+}
+
+TEST(GemmWorkers, BackToBackProductsMatchOneThread) {
+  std::mt19937 rng(64);
+  Matrix<float> a(100, 128), b(128, 64), one(100, 64), many(100, 64);
+  fill_random(a.view(), rng);
+  fill_random(b.view(), rng);
+  deepsig::gemm_nn(a, b, one, 1.0f, 0.0f, GemmOptions{1});
+  deepsig::GemmWorkers w(2);
+  const auto splits = dg::parallel_products().load();
+  for (int i = 0; i < 200; ++i) {
+    deepsig::gemm_nn(a, b, many, 1.0f, 0.0f, GemmOptions{2, &w});
+    ASSERT_TRUE(many == one) << "product " << i;
+  }
+  EXPECT_EQ(dg::parallel_products().load(), splits + 200);
 }
 
 // The two FMA sets sum every element in the same order (kc blocks, one FMA per k), so they

@@ -40,6 +40,8 @@
 // summed in increasing k): slow, obviously correct, for tests and benchmarks.
 #pragma once
 
+#include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
@@ -60,12 +62,18 @@ DEEPSIG_BEGIN_NAMESPACE
 /// their packing scratch between calls, so repeated products (an RBM training run) pay neither
 /// the thread start nor the first-touch of a new scratch buffer per call, which is what made
 /// GemmOptions::threads alone slower than one thread on small products.
+/// Hand-off: after a task a worker polls for the next one for about `spin` (default 100
+/// microseconds, on the CPU: a pause instruction per poll) before it sleeps on a condition
+/// variable, and the caller polls for the workers' end the same way; back-to-back products (the
+/// steps of a training batch) so hand over in well under a microsecond instead of the tens of
+/// microseconds a futex wake-up takes. `spin = 0` always sleeps (the CPU stays free between
+/// products, at that wake-up cost per product).
 /// One product at a time: run() must not be called concurrently or from inside a task.
 /// The destructor stops and joins the threads.
 class GemmWorkers {
  public:
   /// `threads` threads in all, the caller included (0 and 1: no background thread).
-  explicit GemmWorkers(unsigned threads);
+  explicit GemmWorkers(unsigned threads, std::chrono::microseconds spin = std::chrono::microseconds(100));
   ~GemmWorkers();
   GemmWorkers(const GemmWorkers&) = delete;
   GemmWorkers& operator=(const GemmWorkers&) = delete;
@@ -81,22 +89,29 @@ class GemmWorkers {
  private:
   void run_erased(std::size_t count, void (*call)(void*, std::size_t), void* ctx);
   void loop(std::size_t index);
+  // Polls `done()` for about spin_ (pausing between polls); true if it became true.
+  template <class Done>
+  bool spin_until(Done done) const noexcept;
 
   std::mutex mutex_;
   std::condition_variable wake_, done_;
   std::vector<std::jthread> threads_;
-  std::uint64_t generation_ = 0;
-  std::size_t count_ = 0, pending_ = 0;
+  // Written under mutex_ (so a sleeper never misses a change) and polled without it.
+  std::atomic<std::uint64_t> generation_{0};
+  std::atomic<std::size_t> pending_{0};
+  std::size_t count_ = 0;
   void (*call_)(void*, std::size_t) = nullptr;
   void* ctx_ = nullptr;
   bool stop_ = false;
+  std::chrono::microseconds spin_;
 };
 
 /// Options of one product call.
 struct GemmOptions {
   /// Threads the call may use, the caller included; >1 splits C's row tiles (or column tiles
   /// when C has few rows) over std::jthread workers started for this call, or over `workers`
-  /// when given. Products below about 2^18 multiply-adds always run on the caller.
+  /// when given. Products below 2^18 multiply-adds (with `workers`) or 2^25 (threads started
+  /// per call) run on the caller: there the split costs more than it saves.
   unsigned threads = 1;
   /// Reusable workers (see GemmWorkers); when set, the product uses min(threads, size()) of
   /// them (threads <= 1: all of them) instead of starting threads.

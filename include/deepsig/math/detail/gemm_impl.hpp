@@ -47,6 +47,9 @@
 #include <thread>
 #include <type_traits>
 #include <vector>
+#if defined(_MSC_VER) && (defined(_M_X64) || defined(_M_IX86))
+#include <intrin.h>  // _mm_pause
+#endif
 
 #include "deepsig/config.hpp"
 #include "deepsig/math/cpu.hpp"
@@ -158,8 +161,14 @@ void check_shapes([[maybe_unused]] MatrixView<const S> a, [[maybe_unused]] Op ta
 }
 
 /// Products smaller than this many multiply-adds run on the calling thread whatever
-/// GemmOptions::threads says: starting a thread costs more than they take.
+/// GemmOptions says. With reusable GemmWorkers (a hand-off well under a microsecond when the
+/// workers are spinning) a split pays from about 2^18 (100 x 128 x 64: 10.0 us on one thread,
+/// 9.0 us on two; docs/benchmarks.md).
 inline constexpr std::size_t kMinParallelMacs = std::size_t{1} << 18;
+/// The same without workers, where each call starts and joins its threads (about 50 us on
+/// Linux): below about 2^25 multiply-adds (100 x 750 x 200 is 2^23.8: 177 us on one thread,
+/// 275 us with per-call threads) starting them costs more than they save.
+inline constexpr std::size_t kMinParallelMacsPerCallThreads = std::size_t{1} << 25;
 
 
 /// Counts the products that were split over more than one thread (tests read it to check
@@ -228,7 +237,20 @@ void reference(MatrixView<const S> a, Op ta, MatrixView<const S> b, Op tb, Matri
 
 }  // namespace detail::gemm
 
-inline GemmWorkers::GemmWorkers(unsigned threads) {
+namespace detail::gemm {
+/// One polling pause: tells the CPU this is a spin-wait loop (x86 PAUSE, Arm YIELD).
+inline void spin_pause() noexcept {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#elif defined(_M_X64) || defined(_M_IX86)
+  _mm_pause();
+#elif defined(__aarch64__) || defined(__arm__)
+  __asm__ __volatile__("yield");
+#endif
+}
+}  // namespace detail::gemm
+
+inline GemmWorkers::GemmWorkers(unsigned threads, std::chrono::microseconds spin) : spin_(spin) {
   const unsigned extra = threads > 1 ? threads - 1 : 0;
   threads_.reserve(extra);
   for (unsigned i = 0; i < extra; ++i) threads_.emplace_back([this, i] { loop(i + 1); });
@@ -238,9 +260,24 @@ inline GemmWorkers::~GemmWorkers() {
   {
     const std::lock_guard<std::mutex> lock(mutex_);
     stop_ = true;
+    generation_.fetch_add(1, std::memory_order_release);  // wakes spinning workers too
   }
   wake_.notify_all();
   threads_.clear();  // joins
+}
+
+template <class Done>
+bool GemmWorkers::spin_until(Done done) const noexcept {
+  if (spin_.count() <= 0) return done();
+  const auto until = std::chrono::steady_clock::now() + spin_;
+  for (;;) {
+    // Poll 64 times between clock reads: a clock read costs about as much as the pauses.
+    for (int i = 0; i < 64; ++i) {
+      if (done()) return true;
+      detail::gemm::spin_pause();
+    }
+    if (std::chrono::steady_clock::now() >= until) return done();
+  }
 }
 
 template <class F>
@@ -257,13 +294,16 @@ inline void GemmWorkers::run_erased(std::size_t count, void (*call)(void*, std::
     call_ = call;
     ctx_ = ctx;
     count_ = count;
-    pending_ = count - 1;
-    ++generation_;
+    pending_.store(count - 1, std::memory_order_relaxed);
+    // Release: a worker that sees the new generation (spinning, without the lock) sees the task.
+    generation_.fetch_add(1, std::memory_order_release);
   }
   if (count > 1) wake_.notify_all();
   call(ctx, 0);
+  auto finished = [this] { return pending_.load(std::memory_order_acquire) == 0; };
+  if (spin_until(finished)) return;
   std::unique_lock<std::mutex> lock(mutex_);
-  done_.wait(lock, [this] { return pending_ == 0; });
+  done_.wait(lock, finished);
 }
 
 inline void GemmWorkers::loop(std::size_t index) {
@@ -271,22 +311,29 @@ inline void GemmWorkers::loop(std::size_t index) {
   for (;;) {
     void (*call)(void*, std::size_t) = nullptr;
     void* ctx = nullptr;
+    auto changed = [&] { return generation_.load(std::memory_order_acquire) != seen; };
     {
-      std::unique_lock<std::mutex> lock(mutex_);
-      wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
+      // Fields written under the lock before the generation moved are read under it here.
+      std::unique_lock<std::mutex> lock(mutex_, std::defer_lock);
+      if (spin_until(changed)) {
+        lock.lock();
+      } else {
+        lock.lock();
+        wake_.wait(lock, changed);
+      }
       if (stop_) return;
-      seen = generation_;
+      seen = generation_.load(std::memory_order_relaxed);
       if (index >= count_) continue;
       call = call_;
       ctx = ctx_;
     }
     call(ctx, index);
-    bool last = false;
-    {
-      const std::lock_guard<std::mutex> lock(mutex_);
-      last = --pending_ == 0;
+    if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
+      // The caller may be asleep on done_: take the lock so the notify cannot slip in between
+      // its check and its wait.
+      { const std::lock_guard<std::mutex> lock(mutex_); }
+      done_.notify_one();
     }
-    if (last) done_.notify_one();
   }
 }
 

@@ -444,7 +444,7 @@ void drive(MatrixView<const S> a, Op ta, const BSource<S>& src, MatrixView<S> c,
                                ? (opt.threads > 1 ? (std::min)(opt.threads, opt.workers->size()) : opt.workers->size())
                                : opt.threads;
   std::size_t workers = (std::min)(want, tiles);
-  if (m * n * k < kMinParallelMacs) workers = 1;
+  if (m * n * k < (opt.workers != nullptr ? kMinParallelMacs : kMinParallelMacsPerCallThreads)) workers = 1;
   if (workers <= 1) {
     run(0, m, 0, n);
     return;
