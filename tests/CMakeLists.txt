@@ -140,3 +140,8 @@ add_test(NAME consumer_find_package
           -DCXX=${CMAKE_CXX_COMPILER} -DGENERATOR=${CMAKE_GENERATOR}
           -P ${_consumer_src}/run_consumer.cmake)
 set_tests_properties(consumer_add_subdirectory consumer_find_package PROPERTIES TIMEOUT 600)
+
+# ---- compile-fail tests (issue 12) -----------------------------------------------------------
+# Broken layouts that must fail to compile with one error naming the offending entry, checked
+# against what GCC and clang print (tests/compile_fail/CMakeLists.txt).
+add_subdirectory(compile_fail)

@@ -17,7 +17,6 @@
 // three channels each (6). The torso is the root position and rotation plus LowerBack, Spine
 // and Spine1 (15). Fingers, thumbs, feet, toes, neck and head are left out for the reasons
 // docs/layout.md gives for CmuLayout.
-#include <algorithm>
 #include <charconv>
 #include <array>
 #include <cstddef>
@@ -32,12 +31,13 @@
 #include "deepsig/features/features.hpp"
 #include "deepsig/io/bvh.hpp"
 #include "deepsig/motion/layout.hpp"
+#include "deepsig/motion/layout_builder.hpp"
 
 namespace {
 
-using deepsig::ChannelSpec;
 using deepsig::DofKind;
 using deepsig::DofRef;
+using deepsig::RotationOrder;
 
 // The 30 joints below the root, in the file's order (every one has Z, Y, X rotations).
 constexpr std::array<std::string_view, 30> kJoints{
@@ -47,62 +47,37 @@ constexpr std::array<std::string_view, 30> kJoints{
     "LeftForeArm",  "LeftHand",   "LeftFingerBase", "LFingers",   "LThumb",         "RightShoulder",
     "RightArm",     "RightForeArm", "RightHand",  "RightFingerBase", "RFingers",    "RThumb"};
 
-// Every DOF of the rig in frame order, built at compile time instead of typed out 96 times.
-consteval std::array<DofRef, 96> all_dofs() {
-  std::array<DofRef, 96> d{};
-  std::size_t k = 0;
-  for (DofKind kind : {DofKind::tx, DofKind::ty, DofKind::tz, DofKind::rz, DofKind::ry, DofKind::rx})
-    d[k++] = {"Hips", kind};
-  for (std::string_view joint : kJoints)
-    for (DofKind kind : {DofKind::rz, DofKind::ry, DofKind::rx}) d[k++] = {joint, kind};
-  return d;
-}
+constexpr RotationOrder kZyx = RotationOrder::zyx;  // every BVH joint here: Zrotation Yrotation Xrotation
 
-// The three rotation channels of one joint, for the channel lists below.
-consteval std::array<DofRef, 3> zyx(std::string_view joint) {
-  return {{{joint, DofKind::rz}, {joint, DofKind::ry}, {joint, DofKind::rx}}};
-}
+// The layout, built at compile time (deepsig/motion/layout_builder.hpp): every DOF of the rig in
+// frame order, then each channel as its list of joint DOFs and the joints of `positions`
+// features (docs/features.md: shoulder, elbow, wrist and hand of each arm; hip, knee, ankle and
+// toes of each leg; the root (its trajectory), spine, neck and head for the torso; a joint sits
+// at the start of its bone). No sizes are written: they follow from the lists.
+inline constexpr auto kCmuBvh = deepsig::build_layout(
+    "cmu_bvh31",
+    deepsig::rig_dofs(deepsig::translations("Hips"), deepsig::rotations(kZyx, "Hips"), deepsig::rotations(kZyx, kJoints)),
+    deepsig::channel("left_arm", deepsig::rotations(kZyx, "LeftArm", "LeftForeArm"),
+                     deepsig::joint_dofs("LeftHand", DofKind::rx),
+                     deepsig::joints("LeftArm", "LeftForeArm", "LeftHand", "LeftFingerBase")),
+    deepsig::channel("right_arm", deepsig::rotations(kZyx, "RightArm", "RightForeArm"),
+                     deepsig::joint_dofs("RightHand", DofKind::rx),
+                     deepsig::joints("RightArm", "RightForeArm", "RightHand", "RightFingerBase")),
+    deepsig::channel("left_leg", deepsig::rotations(kZyx, "LeftUpLeg", "LeftLeg"),
+                     deepsig::joints("LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase")),
+    deepsig::channel("right_leg", deepsig::rotations(kZyx, "RightUpLeg", "RightLeg"),
+                     deepsig::joints("RightUpLeg", "RightLeg", "RightFoot", "RightToeBase")),
+    deepsig::channel("torso", deepsig::translations("Hips"), deepsig::rotations(kZyx, "Hips", "LowerBack", "Spine", "Spine1"),
+                     deepsig::joints("Hips", "Spine", "Spine1", "Neck1", "Head")));
 
-consteval std::array<DofRef, 1> one(std::string_view joint, DofKind kind) { return {{{joint, kind}}}; }
-
-template <std::size_t... N>
-consteval auto concat(const std::array<DofRef, N>&... parts) {
-  std::array<DofRef, (N + ...)> out{};
-  std::size_t k = 0;
-  ((std::copy(parts.begin(), parts.end(), out.begin() + static_cast<std::ptrdiff_t>(k)), k += N), ...);
-  return out;
-}
-
-struct CmuBvhLayout {
-  static constexpr std::string_view name = "cmu_bvh31";
-  static constexpr std::array<DofRef, 96> dofs = all_dofs();
-  static constexpr auto channel_dofs = deepsig::dof_indices(
-      dofs, concat(zyx("LeftArm"), zyx("LeftForeArm"), one("LeftHand", DofKind::rx),      // left_arm
-                   zyx("RightArm"), zyx("RightForeArm"), one("RightHand", DofKind::rx),  // right_arm
-                   zyx("LeftUpLeg"), zyx("LeftLeg"),                               // left_leg
-                   zyx("RightUpLeg"), zyx("RightLeg"),                             // right_leg
-                   std::array<DofRef, 6>{{{"Hips", DofKind::tx}, {"Hips", DofKind::ty},
-                                          {"Hips", DofKind::tz}, {"Hips", DofKind::rz},
-                                          {"Hips", DofKind::ry}, {"Hips", DofKind::rx}}},
-                   zyx("LowerBack"), zyx("Spine"), zyx("Spine1")));                // torso
-  static constexpr auto channels = deepsig::make_channels(std::array<ChannelSpec, 5>{
-      {{"left_arm", 7}, {"right_arm", 7}, {"left_leg", 6}, {"right_leg", 6}, {"torso", 15}}});
-  // The joints of `positions` features (docs/features.md): shoulder, elbow, wrist and hand of
-  // each arm; hip, knee, ankle and toes of each leg; the root (its trajectory), spine, neck and
-  // head for the torso. A joint sits at the start of its bone.
-  static constexpr std::array<std::string_view, 21> channel_joints{{
-      "LeftArm", "LeftForeArm", "LeftHand", "LeftFingerBase",
-      "RightArm", "RightForeArm", "RightHand", "RightFingerBase",
-      "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase",
-      "RightUpLeg", "RightLeg", "RightFoot", "RightToeBase",
-      "Hips", "Spine", "Spine1", "Neck1", "Head"}};
-  static constexpr auto joint_channels = deepsig::make_channels(std::array<ChannelSpec, 5>{
-      {{"left_arm", 4}, {"right_arm", 4}, {"left_leg", 4}, {"right_leg", 4}, {"torso", 5}}});
-};
+// The layout type: name, dofs, channel_dofs, channels, channel_joints and joint_channels.
+// A misspelt joint above fails to compile here, in one error naming the channel, the entry
+// and the DOF (docs/layout.md).
+struct CmuBvhLayout : deepsig::BuiltLayout<kCmuBvh> {};
 
 static_assert(deepsig::SkeletonLayout<CmuBvhLayout>);
 static_assert(deepsig::layout_is_valid<CmuBvhLayout>());
-static_assert(deepsig::kChannelDofCount<CmuBvhLayout> == 41);
+static_assert(deepsig::kChannelDofCount<CmuBvhLayout> == 41 && deepsig::kLayoutDofCount<CmuBvhLayout> == 96);
 static_assert(deepsig::HasChannelJoints<CmuBvhLayout> && deepsig::joint_channels_are_valid<CmuBvhLayout>());
 
 }  // namespace

@@ -128,6 +128,13 @@ struct Corpus {
   std::size_t failed = 0;
 };
 
+/// The layout that input motion files are read through: `--layout FILE` when given, else the
+/// model's own. A layout file given to a command that uses a trained model must have the
+/// model's channel count and each channel's input size (DOFs for angles features, joints for
+/// positions), so another rig's clips can be encoded by that model (cross-rig retrieval); the
+/// model and database are not changed. Throws input_error (with both sizes) when it does not fit.
+deepsig::LayoutSpec input_layout(const Args& a, const deepsig::Model& model);
+
 /// Reads every input (files and folders, or the files a TSV names), cuts it per `spec`,
 /// computes `features` for `layout` and appends them. Reports progress; prints and counts
 /// files that cannot be read or do not fit the layout.
@@ -139,6 +146,8 @@ int cmd_train(const Args& a);
 int cmd_index(const Args& a);
 int cmd_query(const Args& a);
 int cmd_eval(const Args& a);
+int cmd_joints(const Args& a);
+int cmd_layout(const Args& a);
 int cmd_info(const Args& a);
 int cmd_convert(const Args& a);
 

@@ -414,4 +414,33 @@ Corpus build_corpus(const std::vector<std::string>& inputs, const SegmentSpec& s
   return corpus;
 }
 
+deepsig::LayoutSpec input_layout(const Args& a, const deepsig::Model& model) {
+  const std::optional<std::string> path = a.value("layout");
+  if (!path) return model.layout();
+  deepsig::LayoutSpec spec = deepsig::read_layout_file(*path);
+  const deepsig::LayoutSpec& own = model.layout();
+  const deepsig::FeatureSpec& features = model.features();
+  if (spec.channel_count() != own.channel_count()) {
+    throw input_error(*path + ": layout " + spec.name + " has " + std::to_string(spec.channel_count()) +
+                      " channels, the model's layout " + own.name + " has " + std::to_string(own.channel_count()));
+  }
+  const bool positions = features.kind == deepsig::FeatureKind::positions;
+  if (positions && !spec.has_joints()) {
+    throw input_error(*path + ": the model uses positions features, so every channel of the layout needs a joints line");
+  }
+  for (std::size_t c = 0; c < spec.channel_count(); ++c) {
+    const std::size_t got = deepsig::channel_input_size(spec, features, c);
+    const std::size_t want = deepsig::channel_input_size(own, features, c);
+    if (got != want) {
+      const std::size_t n = positions ? spec.channels[c].joints.size() : spec.channels[c].dofs.size();
+      const std::size_t m = positions ? own.channels[c].joints.size() : own.channels[c].dofs.size();
+      throw input_error(*path + ": channel '" + spec.channels[c].name + "' has " + std::to_string(n) +
+                        (positions ? " joints" : " DOFs") + ", but the model's channel '" + own.channels[c].name +
+                        "' has " + std::to_string(m) + " (" + std::to_string(got) + " against " + std::to_string(want) +
+                        " inputs)");
+    }
+  }
+  return spec;
+}
+
 }  // namespace cli

@@ -99,8 +99,8 @@ int label_id(EvalSet& set, const std::string& name) {
   return static_cast<int>(set.label_names.size() - 1);
 }
 
-EvalSet build_eval_set(const fs::path& labels, const deepsig::Model& model, const std::optional<fs::path>& asf,
-                       double fps, Progress& progress) {
+EvalSet build_eval_set(const fs::path& labels, const deepsig::Model& model, const deepsig::LayoutSpec& layout,
+                       const std::optional<fs::path>& asf, double fps, Progress& progress) {
   const std::vector<std::string> cols = tsv_columns(labels);
   deepsig::SegmentTableOptions opt;
   if (!has(cols, "file") && has(cols, "trial")) {
@@ -124,12 +124,12 @@ EvalSet build_eval_set(const fs::path& labels, const deepsig::Model& model, cons
     // --asf stands in only for clips without an ASF of their own (CMU subject 13).
     const bool own = lower_extension(files[fi]) != "amc" || deepsig::find_asf_for_amc(files[fi]).has_value();
     const Loaded l = load_clip(files[fi], own ? std::nullopt : asf, fps, cache);
-    deepsig::FeatureExtractor fx(model.layout(), model.features(), l.clip.skeleton);
+    deepsig::FeatureExtractor fx(layout, model.features(), l.clip.skeleton);
     const deepsig::Motion& m = l.clip.motion;
     if (!segments) {
       for (const deepsig::SegmentRow& r : rows) {
         if (r.file != files[fi]) continue;
-        add_segment(set, fx, model.layout(), model.features(), l.clip.skeleton, m, deepsig::check_range(r, m.frames()));
+        add_segment(set, fx, layout, model.features(), l.clip.skeleton, m, deepsig::check_range(r, m.frames()));
         set.labels.push_back(label_id(set, r.label));
         set.groups.push_back(static_cast<int>(set.groups.size()));
       }
@@ -149,7 +149,7 @@ EvalSet build_eval_set(const fs::path& labels, const deepsig::Model& model, cons
             best = r.label;
           }
         }
-        add_segment(set, fx, model.layout(), model.features(), l.clip.skeleton, m, c);
+        add_segment(set, fx, layout, model.features(), l.clip.skeleton, m, c);
         set.labels.push_back(best_overlap > 0 ? label_id(set, best) : -1);
         set.groups.push_back(static_cast<int>(fi));
       }
@@ -231,7 +231,7 @@ int eval_retrieval(const Args& a) {
   if (!model.trained()) throw input_error(*model_path + " is not a trained model");
   Progress progress;
   const std::optional<fs::path> asf = a.value("asf") ? std::optional<fs::path>(*a.value("asf")) : std::nullopt;
-  const EvalSet set = build_eval_set(*labels, model, asf, fps, progress);
+  const EvalSet set = build_eval_set(*labels, model, input_layout(a, model), asf, fps, progress);
   const std::size_t n = set.features.rows();
   if (n < 2) throw input_error(*labels + ": fewer than two segments to evaluate");
   const auto views = set.features.views();
@@ -241,7 +241,7 @@ int eval_retrieval(const Args& a) {
   std::string fitted_on = "the evaluated set";
   if (!a.values("fit").empty()) {
     const SegmentSpec fit_spec = parse_segment_spec(a.value_or("segments", "auto"));
-    Corpus fit = build_corpus(a.values("fit"), fit_spec, model.layout(), model.features(), std::nullopt, fps, progress);
+    Corpus fit = build_corpus(a.values("fit"), fit_spec, input_layout(a, model), model.features(), std::nullopt, fps, progress);
     fit_set = std::move(fit.features);
     fitted_on = std::to_string(fit_set.rows()) + " segments (" + fit_spec.describe() + ") of the --fit data";
   }
@@ -362,7 +362,7 @@ int eval_correlation(const Args& a, const std::vector<std::string>& data) {
   const bool json = a.flag("json");
   const deepsig::Model model = deepsig::read_model(*model_path);
   Progress progress;
-  Corpus corpus = build_corpus(data, SegmentSpec{}, model.layout(), model.features(), std::nullopt, fps, progress);
+  Corpus corpus = build_corpus(data, SegmentSpec{}, input_layout(a, model), model.features(), std::nullopt, fps, progress);
   const std::size_t total = corpus.features.rows();
   if (total < 2) throw input_error("fewer than two segments in DATA");
   // A seeded sample of `count` segments (all of them if there are fewer).
@@ -490,7 +490,7 @@ int eval_match(const Args& a) {
   if (!model.trained()) throw input_error(*model_path + " is not a trained model");
   Progress progress;
   const std::optional<fs::path> asf = a.value("asf") ? std::optional<fs::path>(*a.value("asf")) : std::nullopt;
-  const EvalSet set = build_eval_set(*labels, model, asf, fps, progress);
+  const EvalSet set = build_eval_set(*labels, model, input_layout(a, model), asf, fps, progress);
   if (set.protocol.rfind("automatic", 0) != 0)
     throw input_error(*labels + ": eval match needs a table of labelled frame ranges (start_frame, end_frame)");
   const std::size_t n = set.features.rows();

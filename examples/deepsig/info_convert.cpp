@@ -313,19 +313,70 @@ int cmd_convert(const Args& a) {
   const bool force = a.flag("force");
   const fs::path in = a.positional[0];
   const fs::path out = a.positional[1];
+  std::optional<fs::path> onto;
+  if (const auto v = a.value("onto")) onto = fs::path(*v);
   AsfCache cache;
-  const Loaded l = load_clip(in, asf, fps, cache);
   const std::string to = lower_extension(out);
+  if (onto && to != "bvh") {
+    throw deepsig::error(out.string() + ": error: --onto puts the motion on the BVH rig " + onto->string() +
+                         ", so OUT must be a .bvh file");
+  }
+  const Loaded l = load_clip(in, asf, fps, cache);
   if (to != "bvh" && to != "amc") {
     std::fprintf(stderr, "%s: error: cannot write '.%s' files (use .bvh or .amc)\n", out.string().c_str(), to.c_str());
     return 1;
+  }
+  // The file each skeleton's joints are defined in, for errors that point at a joint.
+  const fs::path source_file = l.format == "amc" ? l.asf : in;
+  if (onto) {
+    // Back onto a given BVH rig (typically the one the motion was converted from): its
+    // joints, offsets, channels and rotation orders, the motion re-expressed by transfer_motion.
+    const deepsig::Clip rig = deepsig::read_bvh(*onto);
+    deepsig::TransferReport report;
+    deepsig::Motion moved;
+    try {
+      moved = deepsig::transfer_motion(l.clip.skeleton, l.clip.motion, rig.skeleton, &report);
+    } catch (const deepsig::conversion_error& e) {
+      if (e.skeleton() != deepsig::conversion_error::Side::target) {
+        throw_in_file(e, source_file, l.clip.skeleton, std::nullopt, nullptr);
+      }
+      const std::string message =
+          std::string(e.what()) + " (the rig's joints must carry the names of the input's joints)";
+      if (e.joint() < rig.skeleton.joint_count()) {
+        if (const auto pos = bvh_joint_position(deepsig::read_file(*onto), e.joint(), e.part())) {
+          throw deepsig::parse_error(onto->string(), pos->first, pos->second, message);
+        }
+      }
+      throw deepsig::error(onto->string() + ": error: " + message);
+    }
+    if (report.max_residual_degrees > 0.01) {
+      std::fprintf(stderr,
+                   "deepsig: warning: %s cannot express all of the motion: up to %.3g degrees of joint '%s' "
+                   "(frame %zu) are lost\n",
+                   onto->string().c_str(), report.max_residual_degrees, report.worst_joint.c_str(),
+                   report.worst_frame + 1);
+    }
+    for (const std::string& j : report.unmatched_joints) {
+      std::fprintf(stderr, "deepsig: warning: joint '%s' moves but %s has no such joint; its motion is dropped\n",
+                   j.c_str(), onto->string().c_str());
+    }
+    std::string bytes;
+    try {
+      bytes = deepsig::write_bvh(rig.skeleton, moved);
+    } catch (const deepsig::error& e) {
+      throw_unwritable(out, e);
+    }
+    deepsig::write_file_atomic(out, bytes);
+    std::printf("wrote %s (%zu frames, %zu DOFs) on the rig of %s\n", out.string().c_str(), moved.frames(),
+                moved.dofs(), onto->string().c_str());
+    return 0;
   }
   if (to == "bvh") {
     deepsig::Clip bvh;
     try {
       bvh = l.format == "bvh" ? l.clip : deepsig::asf_to_bvh(l.clip.skeleton, l.clip.motion);
     } catch (const deepsig::conversion_error& e) {
-      throw_in_file(e, l.format == "amc" ? l.asf : in, l.clip.skeleton, std::nullopt, nullptr);
+      throw_in_file(e, source_file, l.clip.skeleton, std::nullopt, nullptr);
     }
     std::string bytes;
     try {

@@ -14,7 +14,7 @@
 //   deepsig eval retrieval --model MODEL --labels LABELS [--json]
 //   deepsig eval correlation --model MODEL DATA... [--count 2000] [--json]
 //   deepsig info [--json] [--asf FILE] [--fps N] FILE...
-//   deepsig convert [--asf FILE] [--fps N] [--force] IN OUT
+//   deepsig convert [--asf FILE] [--fps N] [--force] [--onto RIG.bvh] IN OUT
 //
 // convert to .amc writes OUT.amc and its skeleton OUT.asf, both or neither; an existing
 // OUT.asf that holds another skeleton (other AMC files in that folder may use it) is replaced
@@ -56,7 +56,9 @@ constexpr const char* kUsage =
     "       deepsig eval reconstruction --model MODEL --db DB HELD_OUT_DATA... [--channel NAME|all]\n"
     "                     [--donors 3] [--shortlist 20] [--limit N] [--json]\n"
     "       deepsig info [--json] [--asf FILE] [--fps N] FILE...\n"
-    "       deepsig convert [--asf FILE] [--fps N] [--force] IN OUT\n"
+    "       deepsig info --joints [--json] [--asf FILE] FILE...\n"
+    "       deepsig layout FILE [-o RIG.layout] [--name NAME] [--cpp] [--asf FILE]\n"
+    "       deepsig convert [--asf FILE] [--fps N] [--force] [--onto RIG.bvh] IN OUT\n"
     "\n"
     "DATA are .amc/.bvh files or folders (searched recursively); an AMC finds its ASF beside it\n"
     "or in a sibling asf/ folder (--asf overrides); AMC is read at 120 fps unless --fps says\n"
@@ -64,9 +66,14 @@ constexpr const char* kUsage =
     "clip (each file one segment), windows:LEN:HOP (frames), or a .tsv with the columns file,\n"
     "start_frame, end_frame (1-based, inclusive) and optionally label. Frames on the command\n"
     "line and in output are 1-based, as AMC files number them.\n"
+    "--layout RIG.layout (train, index, query, match, eval) reads the clips through a layout file\n"
+    "for another rig (docs/layout.md); train records it in the model, the other commands check it\n"
+    "against the model's channel sizes. `deepsig layout FILE` writes a starter layout, every guess\n"
+    "marked, and `info --joints` lists a file's joints, DOFs and rotation orders.\n"
     "info also describes model (.dsm) and database (.dsdb) files. convert to .amc also writes\n"
     "OUT.asf (both files or neither); it replaces an OUT.asf holding another skeleton only with\n"
-    "--force.\n";
+    "--force. convert --onto RIG.bvh puts the motion on that BVH rig (its joints, matched by\n"
+    "name, and channels), for example back onto the rig an AMC was converted from.\n";
 
 }  // namespace
 
@@ -83,34 +90,40 @@ int main(int argc, char** argv) {
   try {
     cli::Args a;
     if (command == "info") {
-      a = cli::parse_args(argc, argv, 2, {"asf", "fps"}, {"json"});
+      a = cli::parse_args(argc, argv, 2, {"asf", "fps"}, {"json", "joints"});
       a.command = "info";
-      return cli::cmd_info(a);
+      return a.flag("joints") ? cli::cmd_joints(a) : cli::cmd_info(a);
+    }
+    if (command == "layout") {
+      a = cli::parse_args(argc, argv, 2, {"asf", "fps", "output", "name"}, {"cpp"});
+      a.command = "layout";
+      return cli::cmd_layout(a);
     }
     if (command == "convert") {
-      a = cli::parse_args(argc, argv, 2, {"asf", "fps"}, {"force"});
+      a = cli::parse_args(argc, argv, 2, {"asf", "fps", "onto"}, {"force"});
       return cli::cmd_convert(a);
     }
     if (command == "train") {
       a = cli::parse_args(argc, argv, 2,
                           {"output", "features", "segments", "epochs", "finetune", "seed", "threads", "asf", "fps",
-                           "denoiser-epochs"},
+                           "denoiser-epochs", "layout"},
                           {});
       return cli::cmd_train(a);
     }
     if (command == "index") {
-      a = cli::parse_args(argc, argv, 2, {"model", "output", "segments", "asf", "fps"}, {});
+      a = cli::parse_args(argc, argv, 2, {"model", "output", "segments", "asf", "fps", "layout"}, {});
       return cli::cmd_index(a);
     }
     if (command == "query") {
       a = cli::parse_args(argc, argv, 2,
                           {"db", "model", "frames", "k", "channels", "weights", "radius", "segments", "asf", "fps", "svg",
-                           "html", "stick"},
+                           "html", "stick", "layout"},
                           {"json"});
       return cli::cmd_query(a);
     }
     if (command == "match") {
-      a = cli::parse_args(argc, argv, 2, {"db", "model", "k", "channels", "weights", "band", "segments", "asf", "fps", "html"},
+      a = cli::parse_args(argc, argv, 2,
+                          {"db", "model", "k", "channels", "weights", "band", "segments", "asf", "fps", "html", "layout"},
                           {"json", "whole", "exclude-self"});
       a.command = "match";
       return cli::cmd_match(a);
@@ -126,7 +139,7 @@ int main(int argc, char** argv) {
     if (command == "eval") {
       a = cli::parse_args(argc, argv, 2,
                           {"model", "labels", "fit", "segments", "count", "seed", "threads", "asf", "fps", "min-segments", "svg",
-                           "query-segments", "db", "channel", "blend", "band", "limit", "donors", "shortlist"},
+                           "query-segments", "db", "channel", "blend", "band", "limit", "donors", "shortlist", "layout"},
                           {"json"});
       return cli::cmd_eval(a);
     }

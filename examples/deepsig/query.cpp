@@ -125,7 +125,7 @@ EncodedFile encode_file(const Args& a, const std::string& file, const deepsig::M
   EncodedFile out;
   out.loaded = load_clip(file, asf, fps, cache);
   const deepsig::Clip& clip = out.loaded.clip;
-  deepsig::FeatureExtractor fx(model.layout(), model.features(), clip.skeleton);
+  deepsig::FeatureExtractor fx(input_layout(a, model), model.features(), clip.skeleton);
   if (const auto fr = a.value("frames"); fr && allow_frames) {
     out.ranges.push_back(parse_frames(*fr, clip.motion.frames(), file));
   } else {

@@ -51,7 +51,9 @@ int cmd_train(const Args& a_in) {
   const auto threads = static_cast<unsigned>(a.count("threads", hw, 1, 1024));
   const double fps = a.number("fps", 120.0, 1e-6, 1e6);
 
-  const deepsig::LayoutSpec layout = deepsig::make_layout_spec<deepsig::CmuLayout>();
+  // The CMU layout, or the user's rig from --layout FILE (docs/layout.md); the model records it.
+  const deepsig::LayoutSpec layout = a.value("layout") ? deepsig::read_layout_file(*a.value("layout"))
+                                                       : deepsig::make_layout_spec<deepsig::CmuLayout>();
   const deepsig::FeatureSpec features{*kind, 50};
   Progress progress;
   const auto start = std::chrono::steady_clock::now();
@@ -155,7 +157,7 @@ int cmd_index(const Args& a_in) {
 
   Progress progress;
   const auto start = std::chrono::steady_clock::now();
-  Corpus corpus = build_corpus(a.positional, segments, model.layout(), model.features(), asf_option(a), fps, progress);
+  Corpus corpus = build_corpus(a.positional, segments, input_layout(a, model), model.features(), asf_option(a), fps, progress);
   const std::size_t words = model.words_per_signature();
   std::vector<std::uint32_t> sigs(corpus.features.rows() * words);
   const auto views = corpus.features.views();

@@ -29,6 +29,7 @@
 #include "deepsig/io/binary.hpp"
 #include "deepsig/io/bvh.hpp"
 #include "deepsig/io/file.hpp"
+#include "deepsig/io/layout_file.hpp"
 #include "deepsig/io/segment_table.hpp"
 #include "deepsig/io/text.hpp"
 

@@ -60,9 +60,10 @@ constexpr const char* kSlidingBvh =
     "  }\n"
     "}\n"
     "MOTION\n"
-    "Frames: 1\n"
+    "Frames: 2\n"
     "Frame Time: 0.01\n"
-    "0 0 0 0 0 0 0 0 0 0 0 0\n";
+    "0 0 0 0 0 0 0 0 0 0 0 0\n"
+    "0 0 0 10 0 0 0.5 0 0 0 0 0\n";  // the Spine slides (constant channels would become offsets)
 
 constexpr const char* kHugeBvh =
     "HIERARCHY\n"
@@ -278,8 +279,8 @@ TEST(CliFiles, ConversionErrorsNameTheFileAndTheJointsLine) {
   put(dir / "huge.bvh", kHugeBvh);
   CliResult r = run_cli("convert " + quoted(dir / "sliding.bvh") + " " + quoted(dir / "o.amc"), dir);
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("sliding.bvh:9:5: error: joint 'Spine' of skeleton 'Hips' has position channels, which ASF "
-                       "allows only on the root"),
+  EXPECT_NE(r.err.find("sliding.bvh:9:5: error: joint 'Spine' of skeleton 'Hips': its channel Xposition varies (by 0.5 "
+                       "from frame 1 to frame 2), and ASF allows moving positions only on the root"),
             std::string::npos)
       << r.err;
   EXPECT_EQ(r.err.find("bvh_to_asf"), std::string::npos) << r.err;

@@ -253,19 +253,31 @@ TEST(BvhToAsf, RejectsPositionChannelsBelowTheRoot) {
   raw.joints.push_back(joint("Slider", 0, {1, 0, 0}, {DofKind::tx, DofKind::ty, DofKind::tz, DofKind::rz,
                                                      DofKind::ry, DofKind::rx}, mo));
   const Skeleton bvh = build_skeleton(raw);
-  const Motion m(1, bvh.dof_count(), 0.01);
-  // The message names the joint in the user's terms (no internal function name) and the
-  // error says which joint it is, so the deepsig command can point at its CHANNELS line.
+  // Slider's Yposition slides by 0.5 in frame 2, and Hips rotates (so it is not a dummy root
+  // that simplify_bvh_rig would drop).
+  Motion m(2, bvh.dof_count(), 0.01);
+  m(0, 3) = 10.0;
+  m(1, 7) = 0.5;
+  // The message names the joint and the channel in the user's terms (no internal function
+  // name) and the error says which joint it is, so the deepsig command can point at its
+  // CHANNELS line.
   try {
     (void)bvh_to_asf(bvh, m);
     ADD_FAILURE() << "expected conversion_error";
   } catch (const conversion_error& e) {
     EXPECT_EQ(std::string(e.what()),
-              "joint 'Slider' of skeleton 'Hips' has position channels, which ASF allows only on the root");
+              "joint 'Slider' of skeleton 'Hips': its channel Yposition varies (by 0.5 from frame 1 to frame 2), "
+              "and ASF allows moving positions only on the root");
     EXPECT_EQ(e.skeleton(), conversion_error::Side::source);
     EXPECT_EQ(e.joint(), 1u);
     EXPECT_EQ(e.part(), conversion_error::Part::channels);
   }
+  // Constant within the tolerance (relative to |OFFSET| + |position| = 1 here): folded.
+  m(1, 7) = 0.5 * kConstantChannelTolerance;
+  const Clip asf = bvh_to_asf(bvh, m);
+  EXPECT_LT(max_position_error(bvh, m, asf.skeleton, asf.motion, name_map(bvh, asf.skeleton)), 1e-9);
+  m(1, 7) = 2.0 * kConstantChannelTolerance;
+  EXPECT_THROW((void)bvh_to_asf(bvh, m), conversion_error);
   EXPECT_THROW((void)bvh_to_asf(bvh, Motion(1, 3, 0.01)), skeleton_error);
   try {
     (void)bvh_to_asf(bvh, Motion(1, 3, 0.01));
@@ -530,6 +542,189 @@ TEST(BvhToAsf, AClipWithoutFramesIsNotWrittenAsAmc) {
   // With one frame it round-trips.
   const Motion one(1, asf.skeleton.dof_count(), 0.01);
   EXPECT_EQ(parse_amc(write_amc(asf.skeleton, one), "one.amc", asf.skeleton).frames(), 1u);
+}
+
+}  // namespace
+
+// ---- foreign BVH rigs: a dummy root and constant position channels -------------------------
+
+namespace {
+
+// A rig in the style of the Bandai-Namco files: a motionless root above Hips, 6 channels in
+// Z-X-Y order on every joint, and below Hips position channels that repeat each OFFSET in
+// every frame. Hips has two children at different offsets (so bvh_to_asf adds an intermediate
+// bone) and carries the root motion.
+constexpr const char* kForeignRig =
+    "HIERARCHY\n"
+    "ROOT joint_Root\n{\n  OFFSET 0 0 0\n"
+    "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    "  JOINT Hips\n  {\n    OFFSET 1 90 -40\n"
+    "    CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    "    JOINT Spine\n    {\n      OFFSET 15 0 0\n"
+    "      CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    "      End Site\n      {\n        OFFSET 10 0 0\n      }\n    }\n"
+    "    JOINT UpperLeg_L\n    {\n      OFFSET -2 0 9\n"
+    "      CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    "      JOINT LowerLeg_L\n      {\n        OFFSET 40 0.5 0\n"
+    "        CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    "        End Site\n        {\n          OFFSET 38 0 0\n        }\n      }\n    }\n  }\n}\n"
+    "MOTION\nFrames: 3\nFrame Time: 0.0333333\n"
+    "0 0 0 0 0 -0  0.5 93 -9 89 -5 4.5  15 5e-06 -5e-07 90 85 -90  -2 0 9 10 20 30  40 0.5 1e-07 -30 5 0\n"
+    "0 0 0 0 0 0  0.7 93.5 -8 88 -4 5.5  15 5e-06 -5e-07 91 84 -89  -2 0 9 12 18 33  40 0.5 1e-07 -35 6 1\n"
+    "0 0 0 0 0 0  0.9 94 -7 87 -3 6.5  15 5e-06 -5e-07 92 83 -88  -2 0 9 14 16 36  40 0.5 1e-07 -40 7 2\n";
+
+/// Joint `i` of `from` to its counterpart in `to` by name (end sites as in name_map), the
+/// root of `from` to the root of `to` only when `root_matches` (a dropped dummy root has none).
+std::vector<std::int64_t> rig_map(const Skeleton& from, const Skeleton& to, bool root_matches,
+                                  const std::string& to_root_name) {
+  std::vector<std::int64_t> m(from.joint_count(), -1);
+  for (std::size_t i = 0; i < from.joint_count(); ++i) {
+    const Joint& j = from.joint(i);
+    if (i == 0) {
+      m[i] = root_matches ? 0 : -1;
+    } else if (!j.end_site) {
+      const auto k = to.find_joint(j.name == to_root_name ? to.joint(0).name : j.name);
+      if (k) m[i] = static_cast<std::int64_t>(*k);
+    } else {
+      const std::string p = from.joint(static_cast<std::size_t>(j.parent)).name;
+      for (const std::string& want : {p + "_end", p + "_end_offset_end"}) {
+        for (std::size_t k = 0; k < to.joint_count() && m[i] < 0; ++k) {
+          if (to.joint(k).end_site && to.joint(k).name == want) m[i] = static_cast<std::int64_t>(k);
+        }
+      }
+    }
+  }
+  return m;
+}
+
+/// Largest |coordinate| of any joint in any frame: the scale position tolerances are relative to.
+double position_scale(const Skeleton& s, const Motion& m) {
+  double scale = 1.0;
+  for (const Vec3& p : world_positions(s, m))
+    scale = (std::max)({scale, std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+  return scale;
+}
+
+struct RoundTrip {
+  double simplify = 0.0;  // FK error of simplify_bvh_rig
+  double asf = 0.0;       // of bvh_to_asf, then through the ASF and AMC text
+  double back = 0.0;      // of transfer_motion back onto the original rig, through BVH text
+  double scale = 1.0;
+};
+
+/// BVH -> simplify / ASF + AMC text -> back onto the BVH rig (through BVH text): FK errors.
+RoundTrip round_trip(const Clip& bvh) {
+  RoundTrip r;
+  r.scale = position_scale(bvh.skeleton, bvh.motion);
+  RigSimplification what;
+  const Clip simple = simplify_bvh_rig(bvh.skeleton, bvh.motion, &what);
+  const bool dropped = !what.dropped_root.empty();
+  EXPECT_EQ(simple.skeleton.joint_count() + (dropped ? 1u : 0u), bvh.skeleton.joint_count());
+  r.simplify = max_position_error(bvh.skeleton, bvh.motion, simple.skeleton, simple.motion,
+                                  rig_map(bvh.skeleton, simple.skeleton, !dropped, ""));
+  const Clip asf = bvh_to_asf(bvh.skeleton, bvh.motion);
+  expect_asf_shaped(asf.skeleton);
+  const Skeleton s2 = parse_asf(write_asf(asf.skeleton), "converted.asf");
+  const Motion m2 = parse_amc(write_amc(asf.skeleton, asf.motion), "converted.amc", s2, asf.motion.frame_time());
+  const std::string new_root = dropped ? simple.skeleton.joint(0).name : bvh.skeleton.joint(0).name;
+  r.asf = max_position_error(bvh.skeleton, bvh.motion, s2, m2, rig_map(bvh.skeleton, s2, !dropped, new_root));
+  TransferReport report;
+  const Motion back = transfer_motion(s2, m2, bvh.skeleton, &report);
+  EXPECT_LT(report.max_residual_degrees, 1e-6) << report.worst_joint;
+  EXPECT_TRUE(report.unmatched_joints.empty()) << report.unmatched_joints.front();
+  const Clip text = parse_bvh(write_bvh(bvh.skeleton, back), "back.bvh");
+  // A dropped dummy root comes back at rest: its translation, if it had one, now moves its
+  // child (every other joint is where it was).
+  std::vector<std::int64_t> same = identity_map(bvh.skeleton);
+  if (dropped) same[0] = -1;
+  r.back = max_position_error(bvh.skeleton, bvh.motion, text.skeleton, text.motion, same);
+  return r;
+}
+
+TEST(ForeignRig, DummyRootAndConstantChannelsKeepForwardKinematics) {
+  const Clip bvh = parse_bvh(kForeignRig, "foreign.bvh");
+  RigSimplification what;
+  const Clip simple = simplify_bvh_rig(bvh.skeleton, bvh.motion, &what);
+  EXPECT_EQ(what.dropped_root, "joint_Root");
+  EXPECT_EQ(what.folded_channels.size(), 9u);  // 3 joints below Hips x 3 position channels
+  ASSERT_EQ(simple.skeleton.joint_count(), bvh.skeleton.joint_count() - 1);
+  const Joint& hips = simple.skeleton.joint(0);
+  EXPECT_EQ(hips.name, "Hips");
+  EXPECT_EQ(hips.offset, (Vec3{1, 90, -40}));
+  EXPECT_EQ(hips.dof_count, 6);
+  // deepsig adds position channels to OFFSET: a constant channel equal to the OFFSET folds
+  // into twice the OFFSET, where forward kinematics of the file puts the joint.
+  const Joint& spine = simple.skeleton.joint(*simple.skeleton.find_joint("Spine"));
+  EXPECT_NEAR(spine.offset.x, 30.0, 1e-12);
+  EXPECT_NEAR(spine.offset.y, 5e-06, 1e-18);
+  EXPECT_EQ(spine.dof_count, 3);
+  EXPECT_EQ(simple.motion.dofs(), 6u + 3u * 3u);
+  const RoundTrip r = round_trip(bvh);
+  EXPECT_LT(r.simplify, 1e-12 * r.scale);
+  EXPECT_LT(r.asf, 1e-9 * r.scale);
+  EXPECT_LT(r.back, 1e-9 * r.scale);
+  // Back on the rig, the constant channels are the file's again and the dummy root rests.
+  const Clip asf = bvh_to_asf(bvh.skeleton, bvh.motion);
+  const Motion back = transfer_motion(asf.skeleton, asf.motion, bvh.skeleton);
+  for (std::size_t f = 0; f < back.frames(); ++f) {
+    for (std::size_t d = 0; d < 6; ++d) EXPECT_EQ(back(f, d), 0.0) << f << " " << d;
+    for (std::size_t d = 12; d < 15; ++d) EXPECT_NEAR(back(f, d), bvh.motion(f, d), 1e-9) << f << " " << d;
+  }
+}
+
+TEST(ForeignRig, ATranslatingRootThatNeverRotatesIsDropped) {
+  Clip bvh = parse_bvh(kForeignRig, "foreign.bvh");
+  for (std::size_t f = 0; f < bvh.motion.frames(); ++f) bvh.motion(f, 2) = 14.5 * static_cast<double>(f);
+  const RoundTrip r = round_trip(bvh);
+  EXPECT_LT(r.simplify, 1e-12 * r.scale);
+  EXPECT_LT(r.asf, 1e-9 * r.scale);
+  EXPECT_LT(r.back, 1e-9 * r.scale);
+  // A root that rotates is kept, and then Hips' moving positions cannot become ASF.
+  bvh.motion(1, 3) = 1.0;
+  try {
+    (void)bvh_to_asf(bvh.skeleton, bvh.motion);
+    ADD_FAILURE() << "expected conversion_error";
+  } catch (const conversion_error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "joint 'Hips' of skeleton 'joint_Root': its channel Xposition varies (by 0.4 from frame 1 to frame 3), "
+              "and ASF allows moving positions only on the root");
+    EXPECT_EQ(e.joint(), 1u);
+    EXPECT_EQ(e.part(), conversion_error::Part::channels);
+  }
+}
+
+// The Bandai-Namco clips (DEEPSIG_DATA/bandai, licence CC BY-NC 4.0: read from there, never
+// copied): every clip converts to ASF/AMC and comes back onto its rig with the same FK.
+// Results on "Bandai-Namco-Research-Motiondataset, Bandai Namco Research Inc.".
+TEST(ForeignRig, BandaiNamcoClipsRoundTrip) {
+  const auto data = kin_test::data_dir();
+  if (!data) GTEST_SKIP() << "DEEPSIG_DATA is not set; the Bandai-Namco clips are not checked";
+  const std::filesystem::path dir = *data / "bandai/bvh";
+  if (!std::filesystem::is_directory(dir)) GTEST_SKIP() << dir.string() << " does not exist";
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().extension() == ".bvh") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  EXPECT_GE(files.size(), 86u);
+  RoundTrip worst;
+  double worst_relative = 0.0;
+  for (const auto& file : files) {
+    SCOPED_TRACE(file.string());
+    const Clip bvh = read_bvh(file);
+    ASSERT_EQ(bvh.skeleton.bone_count(), 22u);
+    const RoundTrip r = round_trip(bvh);
+    EXPECT_LT(r.simplify, 1e-6 * r.scale);
+    EXPECT_LT(r.asf, 1e-6 * r.scale);
+    EXPECT_LT(r.back, 1e-6 * r.scale);
+    worst.simplify = (std::max)(worst.simplify, r.simplify);
+    worst.asf = (std::max)(worst.asf, r.asf);
+    worst.back = (std::max)(worst.back, r.back);
+    worst.scale = (std::max)(worst.scale, r.scale);
+    worst_relative = (std::max)(worst_relative, (std::max)({r.simplify, r.asf, r.back}) / r.scale);
+  }
+  std::printf("note: %zu Bandai-Namco clips: max FK position error %.3g (simplify), %.3g (ASF/AMC text), "
+              "%.3g (back on the BVH rig) cm; largest coordinate %.4g cm; worst relative %.3g\n",
+              files.size(), worst.simplify, worst.asf, worst.back, worst.scale, worst_relative);
 }
 
 }  // namespace

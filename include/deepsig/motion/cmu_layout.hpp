@@ -33,109 +33,61 @@
 
 #include "deepsig/config.hpp"
 #include "deepsig/motion/layout.hpp"
+#include "deepsig/motion/layout_builder.hpp"
 #include "deepsig/motion/skeleton.hpp"
 
 DEEPSIG_BEGIN_NAMESPACE
 
-/// The 62 CMU DOFs in AMC order and the paper's five channels (see the header comment).
-struct CmuLayout {
-  static constexpr std::string_view name = "cmu62";
+namespace detail {
+/// The data of CmuLayout (see the header comment), written with the layout builder
+/// (motion/layout_builder.hpp); the arrays are the ones this header held as literals before
+/// the builder existed (tests/motion/test_layout_builder.cpp compares them entry by entry).
+inline constexpr auto kCmuLayoutData = build_layout(
+    "cmu62",
+    // Every DOF of the CMU skeleton, in the order an AMC frame lists them.
+    rig_dofs(translations("root"), rotations("root", "lowerback", "upperback", "thorax", "lowerneck", "upperneck", "head"),
+             joint_dofs("rclavicle", DofKind::ry, DofKind::rz), rotations("rhumerus"),
+             joint_dofs("rradius", DofKind::rx), joint_dofs("rwrist", DofKind::ry),
+             joint_dofs("rhand", DofKind::rx, DofKind::rz), joint_dofs("rfingers", DofKind::rx),
+             joint_dofs("rthumb", DofKind::rx, DofKind::rz),  //
+             joint_dofs("lclavicle", DofKind::ry, DofKind::rz), rotations("lhumerus"),
+             joint_dofs("lradius", DofKind::rx), joint_dofs("lwrist", DofKind::ry),
+             joint_dofs("lhand", DofKind::rx, DofKind::rz), joint_dofs("lfingers", DofKind::rx),
+             joint_dofs("lthumb", DofKind::rx, DofKind::rz),  //
+             rotations("rfemur"), joint_dofs("rtibia", DofKind::rx), joint_dofs("rfoot", DofKind::rx, DofKind::rz),
+             joint_dofs("rtoes", DofKind::rx),  //
+             rotations("lfemur"), joint_dofs("ltibia", DofKind::rx), joint_dofs("lfoot", DofKind::rx, DofKind::rz),
+             joint_dofs("ltoes", DofKind::rx)),
+    // The channels, with the paper's sizes declared (7, 7, 4, 4, 15). The weights are each DOF's
+    // weight in the weighted joint-rotation speed of automatic segmentation (section 4.1:
+    // "Torso joint rotations are given higher weights than end-effector joint rotations");
+    // translations do not count (weight 0): the root's speed through the room is not a pose
+    // change. docs/segmentation.md says how the values were chosen. The joints are those whose
+    // positions form each channel of `positions` features (features/). A joint sits at the start
+    // of its bone (motion/skeleton.hpp), so "lradius" is the elbow and "ltibia" the knee; the
+    // root stands for the root trajectory (relative to the segment's first frame), every other
+    // joint is taken relative to the root of the same frame. Values per frame: 4 joints x 3
+    // coordinates per limb, and 3 (trajectory) + 4 x 3 for the torso: 12, 12, 12, 12, 15
+    // (docs/features.md).
+    channel<7>("left_arm", weighted(0.7f, joint_dofs("lclavicle", DofKind::ry, DofKind::rz), rotations("lhumerus")),
+               weighted(0.4f, joint_dofs("lradius", DofKind::rx)), weighted(0.2f, joint_dofs("lwrist", DofKind::ry)),
+               joints("lhumerus", "lradius", "lwrist", "lfingers")),  // shoulder, elbow, wrist, hand
+    channel<7>("right_arm", weighted(0.7f, joint_dofs("rclavicle", DofKind::ry, DofKind::rz), rotations("rhumerus")),
+               weighted(0.4f, joint_dofs("rradius", DofKind::rx)), weighted(0.2f, joint_dofs("rwrist", DofKind::ry)),
+               joints("rhumerus", "rradius", "rwrist", "rfingers")),
+    channel<4>("left_leg", weighted(0.7f, rotations("lfemur")), weighted(0.4f, joint_dofs("ltibia", DofKind::rx)),
+               joints("lfemur", "ltibia", "lfoot", "ltoes")),  // hip, knee, ankle, ball of foot
+    channel<4>("right_leg", weighted(0.7f, rotations("rfemur")), weighted(0.4f, joint_dofs("rtibia", DofKind::rx)),
+               joints("rfemur", "rtibia", "rfoot", "rtoes")),
+    channel<15>("torso", weighted(0.0f, translations("root")),
+                weighted(1.0f, rotations("root", "lowerback", "upperback", "thorax")),
+                joints("root", "upperback", "thorax", "lowerneck", "head")));  // trajectory, spine, neck, head
+}  // namespace detail
 
-  /// Every DOF of the CMU skeleton, in the order an AMC frame lists them.
-  static constexpr std::array<DofRef, 62> dofs{{
-      {"root", DofKind::tx},      {"root", DofKind::ty},      {"root", DofKind::tz},
-      {"root", DofKind::rx},      {"root", DofKind::ry},      {"root", DofKind::rz},
-      {"lowerback", DofKind::rx}, {"lowerback", DofKind::ry}, {"lowerback", DofKind::rz},
-      {"upperback", DofKind::rx}, {"upperback", DofKind::ry}, {"upperback", DofKind::rz},
-      {"thorax", DofKind::rx},    {"thorax", DofKind::ry},    {"thorax", DofKind::rz},
-      {"lowerneck", DofKind::rx}, {"lowerneck", DofKind::ry}, {"lowerneck", DofKind::rz},
-      {"upperneck", DofKind::rx}, {"upperneck", DofKind::ry}, {"upperneck", DofKind::rz},
-      {"head", DofKind::rx},      {"head", DofKind::ry},      {"head", DofKind::rz},
-      {"rclavicle", DofKind::ry}, {"rclavicle", DofKind::rz},
-      {"rhumerus", DofKind::rx},  {"rhumerus", DofKind::ry},  {"rhumerus", DofKind::rz},
-      {"rradius", DofKind::rx},
-      {"rwrist", DofKind::ry},
-      {"rhand", DofKind::rx},     {"rhand", DofKind::rz},
-      {"rfingers", DofKind::rx},
-      {"rthumb", DofKind::rx},    {"rthumb", DofKind::rz},
-      {"lclavicle", DofKind::ry}, {"lclavicle", DofKind::rz},
-      {"lhumerus", DofKind::rx},  {"lhumerus", DofKind::ry},  {"lhumerus", DofKind::rz},
-      {"lradius", DofKind::rx},
-      {"lwrist", DofKind::ry},
-      {"lhand", DofKind::rx},     {"lhand", DofKind::rz},
-      {"lfingers", DofKind::rx},
-      {"lthumb", DofKind::rx},    {"lthumb", DofKind::rz},
-      {"rfemur", DofKind::rx},    {"rfemur", DofKind::ry},    {"rfemur", DofKind::rz},
-      {"rtibia", DofKind::rx},
-      {"rfoot", DofKind::rx},     {"rfoot", DofKind::rz},
-      {"rtoes", DofKind::rx},
-      {"lfemur", DofKind::rx},    {"lfemur", DofKind::ry},    {"lfemur", DofKind::rz},
-      {"ltibia", DofKind::rx},
-      {"lfoot", DofKind::rx},     {"lfoot", DofKind::rz},
-      {"ltoes", DofKind::rx},
-  }};
-
-  /// The channels' DOFs, by name (dof_indices turns them into indices into `dofs`).
-  static constexpr std::array<std::uint16_t, 37> channel_dofs = dof_indices(dofs, std::array<DofRef, 37>{{
-      // left_arm
-      {"lclavicle", DofKind::ry}, {"lclavicle", DofKind::rz},
-      {"lhumerus", DofKind::rx},  {"lhumerus", DofKind::ry},  {"lhumerus", DofKind::rz},
-      {"lradius", DofKind::rx},   {"lwrist", DofKind::ry},
-      // right_arm
-      {"rclavicle", DofKind::ry}, {"rclavicle", DofKind::rz},
-      {"rhumerus", DofKind::rx},  {"rhumerus", DofKind::ry},  {"rhumerus", DofKind::rz},
-      {"rradius", DofKind::rx},   {"rwrist", DofKind::ry},
-      // left_leg
-      {"lfemur", DofKind::rx},    {"lfemur", DofKind::ry},    {"lfemur", DofKind::rz},
-      {"ltibia", DofKind::rx},
-      // right_leg
-      {"rfemur", DofKind::rx},    {"rfemur", DofKind::ry},    {"rfemur", DofKind::rz},
-      {"rtibia", DofKind::rx},
-      // torso
-      {"root", DofKind::tx},      {"root", DofKind::ty},      {"root", DofKind::tz},
-      {"root", DofKind::rx},      {"root", DofKind::ry},      {"root", DofKind::rz},
-      {"lowerback", DofKind::rx}, {"lowerback", DofKind::ry}, {"lowerback", DofKind::rz},
-      {"upperback", DofKind::rx}, {"upperback", DofKind::ry}, {"upperback", DofKind::rz},
-      {"thorax", DofKind::rx},    {"thorax", DofKind::ry},    {"thorax", DofKind::rz},
-  }});
-
-  static constexpr std::array<ChannelDef, 5> channels = make_channels(std::array<ChannelSpec, 5>{{
-      {"left_arm", 7}, {"right_arm", 7}, {"left_leg", 4}, {"right_leg", 4}, {"torso", 15}}});
-
-  /// Weight of each channel DOF (aligned with `channel_dofs`) in the weighted joint-rotation
-  /// speed of automatic segmentation (section 4.1: "Torso joint rotations are given higher
-  /// weights than end-effector joint rotations"). Translations do not count (weight 0): the
-  /// root's speed through the room is not a pose change. docs/segmentation.md says how the
-  /// values were chosen.
-  static constexpr std::array<float, 37> velocity_weights{{
-      // left_arm: clavicle ry rz, humerus rx ry rz, radius rx, wrist ry
-      0.7f, 0.7f, 0.7f, 0.7f, 0.7f, 0.4f, 0.2f,
-      // right_arm
-      0.7f, 0.7f, 0.7f, 0.7f, 0.7f, 0.4f, 0.2f,
-      // left_leg: femur rx ry rz, tibia rx
-      0.7f, 0.7f, 0.7f, 0.4f,
-      // right_leg
-      0.7f, 0.7f, 0.7f, 0.4f,
-      // torso: root tx ty tz (not counted), root rx ry rz, lowerback, upperback, thorax
-      0.0f, 0.0f, 0.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f,
-  }};
-
-  /// The joints whose positions form each channel of `positions` features (features/), grouped
-  /// by channel like channel_dofs. A joint sits at the start of its bone (motion/skeleton.hpp),
-  /// so "lradius" is the elbow and "ltibia" the knee. The skeleton's root stands for the root
-  /// trajectory (relative to the segment's first frame); every other joint is taken relative
-  /// to the root of the same frame. Values per frame: 4 joints x 3 coordinates per limb, and
-  /// 3 (trajectory) + 4 x 3 for the torso: 12, 12, 12, 12, 15 (docs/features.md).
-  static constexpr std::array<std::string_view, 21> channel_joints{{
-      "lhumerus", "lradius", "lwrist", "lfingers",  // left_arm: shoulder, elbow, wrist, hand
-      "rhumerus", "rradius", "rwrist", "rfingers",  // right_arm
-      "lfemur", "ltibia", "lfoot", "ltoes",          // left_leg: hip, knee, ankle, ball of foot
-      "rfemur", "rtibia", "rfoot", "rtoes",          // right_leg
-      "root", "upperback", "thorax", "lowerneck", "head",  // torso: trajectory, spine, neck, head
-  }};
-  static constexpr std::array<ChannelDef, 5> joint_channels = make_channels(std::array<ChannelSpec, 5>{{
-      {"left_arm", 4}, {"right_arm", 4}, {"left_leg", 4}, {"right_leg", 4}, {"torso", 5}}});
-};
+/// The 62 CMU DOFs in AMC order and the paper's five channels (see the header comment):
+/// `name` "cmu62", `dofs` (62), `channel_dofs` (37), `channels` (5), `velocity_weights` (37),
+/// `channel_joints` (21) and `joint_channels` (5), as static members.
+struct CmuLayout : BuiltLayout<detail::kCmuLayoutData> {};
 
 static_assert(SkeletonLayout<CmuLayout>);
 static_assert(layout_is_valid<CmuLayout>());

@@ -30,6 +30,24 @@
 // the root keeps its translation DOFs. Leaf bones end in "<bone>_end" end sites, as the ASF
 // reader creates them. The result satisfies write_asf's precondition: every child's offset is
 // exactly its parent's direction * length, and root children have offset 0.
+//
+// Foreign BVH rigs (`simplify_bvh_rig`, which `bvh_to_asf(bvh, m)` applies first). Exporters
+// such as MotionBuilder give every joint 6 channels and may add a motionless root above the
+// real one (the Bandai-Namco rig: `joint_Root` above `Hips`, 6 channels Z-X-Y everywhere):
+//   * a root that never rotates (its rotation channels are zero in every frame; its position
+//     channels may move) and has exactly one child, not an end site, with position channels
+//     (the child that carries the root motion), in a clip of at least one frame, is dropped: the child
+//     becomes the root with offset offset_R + offset_C and translation t_R + t_C per axis, so
+//     every joint keeps its world transform (checked with forward kinematics in the tests);
+//   * a position channel of a non-root joint that is constant over the clip moves into the
+//     joint's offset. deepsig's joint model adds position channels to OFFSET (skeleton.hpp),
+//     so the new offset is OFFSET + value: a file whose constant channels repeat the OFFSET
+//     (as the Bandai-Namco files do) gets offsets of twice the OFFSET, exactly where deepsig's
+//     forward kinematics of the file puts those joints. "Constant" means every frame's value
+//     is within kConstantChannelTolerance * max(1, |OFFSET| + |frame-1 position|) of frame 1's
+//     (1e-9 relative: the Bandai-Namco channels vary by at most 1e-11 cm); the value folded is
+//     the middle of its range, so positions move by at most half that tolerance per joint.
+//     A channel that varies more is an error naming the joint and the channel.
 #pragma once
 
 #include <cstddef>
@@ -81,9 +99,29 @@ class conversion_error : public skeleton_error {
 /// unit and frame time, and is writable by write_bvh. O(frames x joints); allocates the result.
 inline Clip asf_to_bvh(const Skeleton& asf, const Motion& m);
 
-/// Converts a BVH skeleton and its motion to ASF conventions (see the header comment).
-/// Throws conversion_error (a skeleton_error) when m.dofs() != bvh.dof_count(), when a joint
-/// other than the root has position channels (ASF allows translation only on the root), or
+/// Relative tolerance of "constant" for simplify_bvh_rig (see the header comment).
+inline constexpr double kConstantChannelTolerance = 1e-9;
+
+/// What simplify_bvh_rig changed.
+struct RigSimplification {
+  std::string dropped_root;                  ///< name of the dummy root that was dropped, or empty
+  std::vector<std::string> folded_channels;  ///< "Joint.Xposition" for each channel folded into an offset
+};
+
+/// Drops a dummy root and folds constant non-root position channels into the offsets (see the
+/// header comment), keeping every remaining joint's world transform in every frame. Joints
+/// keep their order (without the dropped root), names, DOF order and convention; the
+/// skeleton keeps its name and format. Throws conversion_error (Side::source, Part::channels,
+/// the joint indexed in `bvh`) when m.dofs() != bvh.dof_count() (without a joint), when a
+/// non-root position channel varies (the message names the joint, the BVH channel and the
+/// frame), or when a folded offset or merged root position overflows. A skeleton without
+/// either feature comes back unchanged. O(frames x DOFs); allocates the result.
+inline Clip simplify_bvh_rig(const Skeleton& bvh, const Motion& m, RigSimplification* report = nullptr);
+
+/// Converts a BVH skeleton and its motion to ASF conventions (see the header comment), after
+/// simplify_bvh_rig. Throws conversion_error (a skeleton_error) when m.dofs() != bvh.dof_count(),
+/// when a joint other than the root has a position channel that varies (ASF allows
+/// translation only on the root), or
 /// when a bone's length or an intermediate bone's vector overflows to infinity (offsets near
 /// 1e308); the error names the joint and indexes it in `bvh`. The result has SourceFormat::asf and is writable by write_asf / write_amc.
 /// O(frames x DOFs); allocates the result.
@@ -97,14 +135,23 @@ struct TransferReport {
   std::string worst_joint;      ///< where that largest residual occurred
   std::size_t worst_frame = 0;
   /// Joints of the source that move (a DOF is nonzero in some frame) but have no joint with
-  /// DOFs of the same name in the target: their motion is dropped.
+  /// DOFs of the same name in the target and no matched descendant whose placement carries
+  /// their motion: their motion is dropped.
   std::vector<std::string> unmatched_joints;
 };
 
 /// Re-expresses motion `m` of skeleton `from` in the DOFs of skeleton `to`, matching joints by
-/// name (the two roots match each other whatever their names). For each joint of `to` with
-/// DOFs, offset + translation equals the source joint's, and its local rotation C M C^T equals
-/// the source joint's; M is decomposed about the target joint's own axes in its own order.
+/// name. The root of `to`, when `from` has no joint of its name, takes the root of `from`,
+/// except for a dummy root: when the root of `from` is matched by name to another joint of
+/// `to`, or when the root of `to` has a single child that `from` has no joint for (that child
+/// then takes the root of `from`), the root of `to` stays at rest (zero DOFs). For each joint
+/// of `to` with DOFs, its placement relative to the nearest ancestor that takes motion (offset
+/// + translation, and local rotation C M C^T) equals that of its source joint relative to the
+/// source of that ancestor, so source joints in between that `to` lacks (the DOF-less
+/// "<K>_offset" bones of bvh_to_asf, a dropped dummy root) and DOF-less or resting target
+/// joints in between are accounted for; when both skeletons have the same parent, this is
+/// the source joint's own offset + translation and rotation. M is decomposed about the
+/// target joint's own axes in its own order.
 /// A joint with fewer than three rotation DOFs gets the best fit about its axes (exact when the
 /// motion came from this skeleton, e.g. lradius with only rx) and the rest is reported in
 /// `report`. Angles continue from frame to frame (no +/-180 or 360 jumps; the first frame
@@ -126,4 +173,5 @@ inline Clip bvh_to_asf(const Skeleton& bvh, const Motion& m, const Skeleton& asf
 
 DEEPSIG_END_NAMESPACE
 
+#include "deepsig/motion/detail/bvh_rig_impl.hpp"
 #include "deepsig/motion/detail/convert_impl.hpp"

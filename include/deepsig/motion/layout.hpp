@@ -16,9 +16,11 @@
 //   static_assert(SkeletonLayout<MyLayout>);    // the members exist with these types
 //   static_assert(layout_is_valid<MyLayout>()); // the data is consistent (see layout_problem)
 //
-// `dof_indices` and `make_channels` build `channel_dofs` and `channels` from bone names and
-// channel sizes, so a layout never spells a raw index. CmuLayout (motion/cmu_layout.hpp) is
-// the paper's layout; docs/layout.md shows how to write one for another rig.
+// The layout builder (motion/layout_builder.hpp) writes those arrays from each channel's list of
+// joints and joint DOFs, with every size inferred; `dof_indices` and `make_channels` help with
+// hand-written ones. A layout whose data is wrong fails to compile with one error naming the
+// entry (array or channel, index, bone and DOF). CmuLayout (motion/cmu_layout.hpp) is the
+// paper's layout; docs/layout.md shows how to write one for another rig.
 //
 // At run time a `LayoutMap<L>` binds a layout to one `Skeleton` by bone and DOF names, once,
 // and then copies channel values out of motion frames with no look-ups and no allocation.
@@ -105,6 +107,27 @@ enum class LayoutProblem : std::uint8_t {
   channels_do_not_cover,     ///< the channels do not end exactly at channel_dofs.size()
   dof_index_out_of_range,    ///< an entry of channel_dofs is >= dofs.size()
   dof_used_twice,            ///< a DOF appears twice in channel_dofs
+  // Found by the layout builder (motion/layout_builder.hpp), which sees more than the arrays:
+  dof_not_in_dofs,           ///< a channel lists a DOF that `dofs` does not have
+  channel_size_mismatch,     ///< a channel lists more or fewer DOFs than its declared size
+  empty_joint_channel,       ///< a channel has no joints while other channels have some
+  empty_joint_name,          ///< a channel joint has an empty name
+  joint_used_twice_in_a_channel,  ///< a joint is listed twice in one channel
+  velocity_weight_negative_or_not_finite,  ///< a velocity weight is < 0, NaN or infinite
+};
+
+/// Which entry of a layout is wrong, for compile-time diagnostics that name it. `where` is
+/// the array or channel ("dofs", "channels", "channel_dofs" or a channel's name), `index` the
+/// entry in it (for channel entries: the position within the channel), `bone` and `dof` the
+/// DOF concerned, and `other` the second index or count the problem involves (the earlier
+/// duplicate, the declared size, ...). `problem == LayoutProblem::none` when nothing is wrong.
+struct LayoutFault {
+  LayoutProblem problem = LayoutProblem::none;
+  std::string_view where;
+  std::size_t index = 0;
+  std::string_view bone;
+  DofKind dof = DofKind::rx;
+  std::size_t other = 0;
 };
 
 /// A one-line English description of a problem ("" for none).
@@ -117,8 +140,13 @@ consteval LayoutProblem layout_problem();
 
 /// True when L's data is consistent: DOFs named and unique, channels non-empty, uniquely
 /// named, tiling channel_dofs exactly in order, every index in range and no DOF used twice.
-/// When it is not, compilation fails inside this function with a call to a function named
-/// after the problem (for example `layout_error_dof_used_twice`), which compilers print.
+/// When it is not, compilation fails with one error that names the problem and the entry
+/// (array or channel, index, bone and DOF): clang prints them as the arguments of
+/// `layout_entry_error(...)` after a note naming `layout_error_<problem>`, GCC as the template
+/// arguments of `detail::layout_error<LayoutProblem::<problem>, ...>` with a sentence saying
+/// what is wrong. docs/layout.md shows both. For a layout made by BuiltLayout
+/// (motion/layout_builder.hpp) the builder's findings were reported where the type was
+/// defined, and this returns true rather than repeat them.
 template <SkeletonLayout L>
 consteval bool layout_is_valid();
 
@@ -150,9 +178,11 @@ template <SkeletonLayout L>
 consteval std::size_t channel_index(std::string_view name);
 
 /// Builds `channel_dofs`: the index in `dofs` of every DofRef in `wanted`, in order.
-/// Compilation fails (in `layout_error_dof_not_in_layout`) if one is not in `dofs`.
+/// Compilation fails (in `layout_error_dof_not_in_layout`, naming the bone and DOF) if one is
+/// not in `dofs`. The layout builder (motion/layout_builder.hpp) does this and more, and also
+/// names the channel and entry.
 template <std::size_t N, std::size_t M>
-consteval std::array<std::uint16_t, M> dof_indices(const std::array<DofRef, N>& dofs,
+constexpr std::array<std::uint16_t, M> dof_indices(const std::array<DofRef, N>& dofs,
                                                    const std::array<DofRef, M>& wanted);
 
 /// Builds `channels` from names and sizes, laying them out back to back from index 0.

@@ -14,6 +14,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -216,7 +217,11 @@ inline BoundLayout::BoundLayout(const LayoutSpec& spec, const Skeleton& s, bool 
                            "', so it cannot give positions features");
     }
     for (const std::string& j : ch.joints) {
-      const auto idx = s.find_joint(j);
+      // Joints of positions features may also be end sites (a BVH `End Site` below Hand_L is
+      // the joint "Hand_L_end": the hand's tip), which find_joint leaves out.
+      std::optional<std::size_t> idx = s.find_joint(j);
+      for (std::size_t i = 0; i < s.joint_count() && !idx; ++i)
+        if (s.joint(i).end_site && s.joint(i).name == j) idx = i;
       if (!idx) {
         const std::string what = "no joint '" + j + "'";
         if (missing.find(what) == std::string::npos) note(what);

@@ -166,8 +166,10 @@ inline Clip asf_to_bvh(const Skeleton& asf, const Motion& m) {
   return out;
 }
 
-inline Clip bvh_to_asf(const Skeleton& bvh, const Motion& m) {
-  detail::check_motion_matches(bvh, m);
+namespace detail {
+
+/// bvh_to_asf for a skeleton without a dummy root and without non-root position channels.
+inline Clip bvh_to_asf_plain(const Skeleton& bvh, const Motion& m) {
   const std::size_t n = bvh.joint_count();
   const std::span<const Joint> joints = bvh.joints();
 
@@ -308,34 +310,108 @@ inline Clip bvh_to_asf(const Skeleton& bvh, const Motion& m) {
   return out;
 }
 
+}  // namespace detail
+
+inline Clip bvh_to_asf(const Skeleton& bvh, const Motion& m) {
+  detail::check_motion_matches(bvh, m);
+  bool plain = !detail::droppable_root(bvh, m);
+  for (std::size_t k = 1; k < bvh.joint_count() && plain; ++k) plain = !detail::has_translation(bvh.joint(k));
+  if (plain) return detail::bvh_to_asf_plain(bvh, m);
+  const Clip simple = simplify_bvh_rig(bvh, m);
+  // Errors index the joints of `bvh`: after a dropped root, joint k of `simple` is k + 1.
+  const std::size_t shift = bvh.joint_count() - simple.skeleton.joint_count();
+  try {
+    return detail::bvh_to_asf_plain(simple.skeleton, simple.motion);
+  } catch (const conversion_error& e) {
+    throw conversion_error(e.what(), e.skeleton(),
+                           e.joint() == conversion_error::kNoJoint ? e.joint() : e.joint() + shift, e.part());
+  }
+}
+
 inline Motion transfer_motion(const Skeleton& from, const Motion& m, const Skeleton& to,
                               TransferReport* report) {
   detail::check_motion_matches(from, m);
-  // Each joint of `to` with DOFs takes its motion from the joint of `from` with its name (the
-  // roots from each other).
-  std::vector<std::size_t> source(to.joint_count(), 0);
-  for (std::size_t i = 0; i < to.joint_count(); ++i) {
-    const Joint& t = to.joint(i);
-    if (t.end_site || t.dof_count == 0) continue;
-    if (i == 0) continue;
-    const auto k = from.find_joint(t.name);
-    if (!k) {
-      throw conversion_error("joint '" + t.name + "' of skeleton '" + to.name() + "' has DOFs but skeleton '" +
-                                 from.name() + "' has no joint of that name",
-                             conversion_error::Side::target, i, conversion_error::Part::joint);
+  constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+  const std::size_t n = to.joint_count();
+  auto takes_dofs = [&](std::size_t i) { return !to.joint(i).end_site && to.joint(i).dof_count > 0; };
+  // Each joint of `to` with DOFs takes its motion from the joint of `from` with its name.
+  std::vector<std::size_t> source(n, kNone);
+  for (std::size_t i = 1; i < n; ++i) {
+    if (!takes_dofs(i)) continue;
+    if (const auto k = from.find_joint(to.joint(i).name)) source[i] = *k;
+  }
+  // The root of `to`: by name, else the root of `from`, unless that root is a dummy that stays
+  // at rest (see the contract in convert.hpp).
+  bool resting_root = false;
+  if (takes_dofs(0)) {
+    if (const auto k = from.find_joint(to.joint(0).name)) {
+      source[0] = *k;
+    } else {
+      bool root_taken = false;
+      for (std::size_t i = 1; i < n; ++i) root_taken = root_taken || source[i] == 0;
+      std::size_t children = 0, child = kNone;
+      for (std::size_t i = 1; i < n; ++i) {
+        if (to.joint(i).parent != 0) continue;
+        ++children;
+        child = i;
+      }
+      if (root_taken) {
+        resting_root = true;
+      } else if (children == 1 && takes_dofs(child) && source[child] == kNone) {
+        source[child] = 0;
+        resting_root = true;
+      } else {
+        source[0] = 0;
+      }
     }
-    source[i] = *k;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!takes_dofs(i) || source[i] != kNone || (i == 0 && resting_root)) continue;
+    const Joint& t = to.joint(i);
+    throw conversion_error("joint '" + t.name + "' of skeleton '" + to.name() + "' has DOFs but skeleton '" +
+                               from.name() + "' has no joint of that name",
+                           conversion_error::Side::target, i, conversion_error::Part::joint);
+  }
+  // For each driven joint of `to`, the nearest driven ancestor (kNone: none) and where the
+  // joint's parent sits in that ancestor's frame: the joints in between do not move (no DOFs,
+  // or the resting root), so that is the sum of their offsets.
+  std::vector<std::size_t> anchor(n, kNone);
+  std::vector<Vec3> between(n);
+  // Whether the joint's placement is the source joint's own local one (same parent on both
+  // sides), or must be derived from world transforms of `from`.
+  std::vector<bool> direct(n, false);
+  bool need_world = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (source[i] == kNone) continue;
+    std::int32_t a = to.joint(i).parent;
+    while (a >= 0 && source[static_cast<std::size_t>(a)] == kNone) {
+      between[i] = between[i] + to.joint(static_cast<std::size_t>(a)).offset;
+      a = to.joint(static_cast<std::size_t>(a)).parent;
+    }
+    anchor[i] = a >= 0 ? static_cast<std::size_t>(a) : kNone;
+    const std::int32_t source_parent = from.joint(source[i]).parent;
+    direct[i] = a == to.joint(i).parent &&
+                (a < 0 ? source_parent < 0
+                       : source_parent == static_cast<std::int32_t>(source[static_cast<std::size_t>(a)]));
+    need_world = need_world || !direct[i];
   }
   TransferReport local;
   TransferReport& rep = report != nullptr ? *report : local;
   rep = TransferReport{};
   // Source joints that move in some frame but have nowhere to go (DOFs that are zero in
-  // every frame, like the hip joints of an ASF-made BVH, lose nothing).
-  for (std::size_t k = 1; k < from.joint_count(); ++k) {
+  // every frame, like the hip joints of an ASF-made BVH, lose nothing). A joint between a
+  // matched joint and the source of its anchor is carried by that joint's placement.
+  std::vector<bool> used(from.joint_count(), false);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (source[i] == kNone) continue;
+    used[source[i]] = true;
+    const std::int32_t stop = anchor[i] == kNone ? -1 : static_cast<std::int32_t>(source[anchor[i]]);
+    for (std::int32_t k = from.joint(source[i]).parent; k >= 0 && k != stop; k = from.joint(static_cast<std::size_t>(k)).parent)
+      used[static_cast<std::size_t>(k)] = true;
+  }
+  for (std::size_t k = 0; k < from.joint_count(); ++k) {
     const Joint& j = from.joint(k);
-    if (j.end_site || j.dof_count == 0) continue;
-    const auto t = to.find_joint(j.name);
-    if (t && to.joint(*t).dof_count > 0) continue;
+    if (j.end_site || j.dof_count == 0 || used[k]) continue;
     bool moves = false;
     for (std::size_t f = 0; f < m.frames() && !moves; ++f)
       for (std::uint8_t d = 0; d < j.dof_count; ++d) moves = moves || m(f, j.first_dof + d) != 0.0;
@@ -343,16 +419,35 @@ inline Motion transfer_motion(const Skeleton& from, const Motion& m, const Skele
   }
   Motion out(m.frames(), to.dof_count(), m.frame_time());
   // Each joint's angles of the previous frame, in decomposition order (zeros before frame 0).
-  std::vector<std::array<double, 3>> previous(to.joint_count(), {0.0, 0.0, 0.0});
+  std::vector<std::array<double, 3>> previous(n, {0.0, 0.0, 0.0});
+  std::vector<JointTransform> world(need_world ? from.joint_count() : 0);
   for (std::size_t f = 0; f < m.frames(); ++f) {
     const std::span<const double> src = m.frame(f);
     const std::span<double> dst = out.frame(f);
-    for (std::size_t i = 0; i < to.joint_count(); ++i) {
+    if (need_world) forward_kinematics(from, src, std::span<JointTransform>(world));
+    for (std::size_t i = 0; i < n; ++i) {
+      if (source[i] == kNone) continue;
       const Joint& t = to.joint(i);
-      if (t.end_site || t.dof_count == 0) continue;
       const Joint& s = from.joint(source[i]);
+      // The source joint's placement relative to the source of the target's anchor: its own
+      // offset + translation and local rotation when the parents agree, else from the world
+      // transforms (rest-frame rotations, so R_a^T R_s is the relative one).
+      Vec3 placed;
+      Mat3 rotated;
+      if (direct[i]) {
+        placed = s.offset + local_translation(s, src);
+        rotated = local_rotation(s, src);
+      } else if (anchor[i] == kNone) {
+        placed = world[source[i]].position - between[i];
+        rotated = world[source[i]].rotation;
+      } else {
+        const JointTransform& a = world[source[anchor[i]]];
+        const Mat3 inverse = a.rotation.transposed();
+        placed = inverse * (world[source[i]].position - a.position) - between[i];
+        rotated = inverse * world[source[i]].rotation;
+      }
       // Translation: offset + translation is the same in both skeletons.
-      const Vec3 pos = s.offset + local_translation(s, src) - t.offset;
+      const Vec3 pos = placed - t.offset;
       if (!detail::finite3(pos)) {
         throw conversion_error("frame " + std::to_string(f + 1) + ": the position of joint '" + s.name +
                                    "' of skeleton '" + from.name() + "' overflows in skeleton '" + to.name() + "'",
@@ -364,7 +459,7 @@ inline Motion transfer_motion(const Skeleton& from, const Motion& m, const Skele
       // Rotation: C_t M_t C_t^T == C_s M_s C_s^T, so M_t = C_t^T R C_t, decomposed about the
       // target's own axes in its own order (rotation_order is the matrix-product order).
       // Angles continue the previous frame's (see continuous_euler).
-      const Mat3 r = t.axis.transposed() * local_rotation(s, src) * t.axis;
+      const Mat3 r = t.axis.transposed() * rotated * t.axis;
       std::array<Axis, 3> axes{};
       for (std::uint8_t q = 0; q < t.rotation_count; ++q) axes[q] = dof_axis(t.dofs[t.rotation_order[q]]);
       std::array<double, 3> angles{};
@@ -389,7 +484,7 @@ inline Motion transfer_motion(const Skeleton& from, const Motion& m, const Skele
       previous[i] = angles;
       for (std::uint8_t q = 0; q < t.rotation_count; ++q) dst[t.first_dof + t.rotation_order[q]] = angles[q];
       // local_rotation is the whole C M C^T of a joint.
-      const double residual = detail::rotation_angle_between(local_rotation(t, dst), local_rotation(s, src));
+      const double residual = detail::rotation_angle_between(local_rotation(t, dst), rotated);
       if (residual > rep.max_residual_degrees) {
         rep.max_residual_degrees = residual;
         rep.worst_joint = t.name;

@@ -1,0 +1,227 @@
+// deepsig: implementation of simplify_bvh_rig (motion/convert.hpp). Include motion/convert.hpp instead.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <limits>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "deepsig/config.hpp"
+#include "deepsig/error.hpp"
+#include "deepsig/math/vec.hpp"
+#include "deepsig/motion/motion.hpp"
+#include "deepsig/motion/skeleton.hpp"
+
+DEEPSIG_BEGIN_NAMESPACE
+
+namespace detail {
+
+/// The BVH CHANNELS name of a DOF ("Xposition", ..., "Zrotation"), as users see it in the file.
+inline std::string bvh_channel_name(DofKind k) {
+  constexpr std::array<std::string_view, 3> axes{"X", "Y", "Z"};
+  return std::string(axes[static_cast<std::size_t>(dof_axis(k))]) + (is_rotation(k) ? "rotation" : "position");
+}
+
+/// Whether the root of `s` is a dummy simplify_bvh_rig drops: exactly one child, not an end
+/// site and with position channels, and every rotation DOF of the root zero in every frame
+/// (its translations may move);
+/// a clip needs at least one frame.
+inline bool droppable_root(const Skeleton& s, const Motion& m) noexcept {
+  // Without frames nothing shows that the root is a dummy (rather than a real root at rest).
+  if (s.joint_count() < 2 || m.frames() == 0) return false;
+  std::size_t children = 0;
+  for (std::size_t k = 1; k < s.joint_count(); ++k) children += s.joint(k).parent == 0 ? 1 : 0;
+  if (children != 1 || s.joint(1).parent != 0 || s.joint(1).end_site) return false;
+  // Only a child with position channels needs its parent gone (it then carries the root
+  // motion, as Hips does below joint_Root); a root above a rotating-only child is a real root.
+  bool child_translates = false;
+  for (const DofKind k : s.joint(1).dof_kinds()) child_translates = child_translates || !is_rotation(k);
+  if (!child_translates) return false;
+  const Joint& r = s.joint(0);
+  for (std::uint8_t d = 0; d < r.dof_count; ++d) {
+    if (!is_rotation(r.dofs[d])) continue;
+    for (std::size_t f = 0; f < m.frames(); ++f)
+      if (m(f, r.first_dof + d) != 0.0) return false;
+  }
+  return true;
+}
+
+}  // namespace detail
+
+inline Clip simplify_bvh_rig(const Skeleton& bvh, const Motion& m, RigSimplification* report) {
+  if (m.dofs() != bvh.dof_count()) {
+    throw conversion_error("the motion has " + std::to_string(m.dofs()) + " values per frame but skeleton '" +
+                           bvh.name() + "' has " + std::to_string(bvh.dof_count()) + " DOFs");
+  }
+  RigSimplification local;
+  RigSimplification& rep = report != nullptr ? *report : local;
+  rep = RigSimplification{};
+  const std::size_t n = bvh.joint_count();
+  const bool drop = detail::droppable_root(bvh, m);
+  const std::size_t first = drop ? 1 : 0;  // the joint of `bvh` that becomes the root
+
+  RawSkeleton raw;
+  raw.name = bvh.name();
+  raw.format = bvh.format();
+  raw.length_unit = bvh.length_unit();
+  raw.mass_unit = bvh.mass_unit();
+  raw.joints.reserve(n - first);
+  // For each DOF of the result, the DOFs of `bvh` whose values it sums (two for a translation
+  // of the new root that both the dropped root and its child carry, else one).
+  std::vector<std::array<std::size_t, 2>> columns;
+  std::vector<std::uint8_t> column_count;
+  columns.reserve(bvh.dof_count());
+  column_count.reserve(bvh.dof_count());
+  auto add_dof = [&](RawJoint& r, DofKind kind, const DofLimits& lim, bool limits, std::array<std::size_t, 2> c,
+                     std::uint8_t count) {
+    r.dofs.push_back(kind);
+    if (limits) r.limits.push_back(lim);
+    columns.push_back(c);
+    column_count.push_back(count);
+  };
+
+  for (std::size_t k = first; k < n; ++k) {
+    const Joint& j = bvh.joint(k);
+    RawJoint r;
+    r.name = j.name;
+    r.parent = k == first ? -1 : j.parent - static_cast<std::int32_t>(first);
+    r.offset = j.offset;
+    r.axis_degrees = j.axis_degrees;
+    r.axis_order = j.axis_order;
+    r.convention = j.convention;
+    r.end_site = j.end_site;
+    if (bvh.format() == SourceFormat::asf) {
+      r.direction = j.direction;
+      r.length = j.length;
+    }  // else build_skeleton recomputes the bone from the (possibly new) first child offset
+    bool limits = false;
+    for (std::uint8_t d = 0; d < j.dof_count; ++d)
+      limits = limits || j.limits[d].lo != -std::numeric_limits<double>::infinity() ||
+               j.limits[d].hi != std::numeric_limits<double>::infinity();
+
+    if (k == first) {
+      if (drop) {
+        // The dropped root R never rotates, so the world position of this joint C is
+        // offset_R + t_R + offset_C + t_C, and its rotation is C's own.
+        const Joint& root = bvh.joint(0);
+        r.offset = root.offset + j.offset;
+        std::array<std::size_t, 3> root_t{};  // 1 + DOF index of R's translation per axis, 0 if none
+        for (std::uint8_t d = 0; d < root.dof_count; ++d) {
+          if (is_rotation(root.dofs[d])) continue;
+          bool moves = false;
+          for (std::size_t f = 0; f < m.frames() && !moves; ++f) moves = m(f, root.first_dof + d) != 0.0;
+          if (moves) root_t[static_cast<std::size_t>(dof_axis(root.dofs[d]))] = root.first_dof + d + 1u;
+        }
+        std::array<bool, 3> child_t{};
+        for (std::uint8_t d = 0; d < j.dof_count; ++d)
+          if (!is_rotation(j.dofs[d])) child_t[static_cast<std::size_t>(dof_axis(j.dofs[d]))] = true;
+        // Axes on which only R moves become translations of the new root, first.
+        for (std::size_t a = 0; a < 3; ++a) {
+          if (root_t[a] != 0 && !child_t[a]) {
+            add_dof(r, static_cast<DofKind>(a), DofLimits{}, limits, {root_t[a] - 1, 0}, 1);
+          }
+        }
+        for (std::uint8_t d = 0; d < j.dof_count; ++d) {
+          const std::size_t a = static_cast<std::size_t>(dof_axis(j.dofs[d]));
+          const bool sum = !is_rotation(j.dofs[d]) && root_t[a] != 0;
+          add_dof(r, j.dofs[d], j.limits[d], limits, {j.first_dof + d, sum ? root_t[a] - 1 : 0},
+                  sum ? std::uint8_t{2} : std::uint8_t{1});
+        }
+        rep.dropped_root = root.name;
+      } else {
+        for (std::uint8_t d = 0; d < j.dof_count; ++d) add_dof(r, j.dofs[d], j.limits[d], limits, {j.first_dof + d, 0}, 1);
+      }
+      raw.joints.push_back(std::move(r));
+      continue;
+    }
+
+    // A non-root joint: a position channel that is constant over the clip moves into the
+    // offset (at the middle of its range); one that varies cannot be expressed in ASF.
+    // "Constant" is measured against the size of the joint's placement, |OFFSET| plus the
+    // length of its frame-1 position vector: every frame's value is within
+    // kConstantChannelTolerance times that (at least 1) of frame 1's.
+    Vec3 first_t;
+    for (std::uint8_t d = 0; d < j.dof_count; ++d)
+      if (!is_rotation(j.dofs[d]) && m.frames() > 0) first_t[static_cast<int>(dof_axis(j.dofs[d]))] = m(0, j.first_dof + d);
+    const double scale = (std::max)(1.0, norm(j.offset) + norm(first_t));
+    const double tol = kConstantChannelTolerance * scale;
+    for (std::uint8_t d = 0; d < j.dof_count; ++d) {
+      const std::size_t col = j.first_dof + d;
+      if (is_rotation(j.dofs[d])) {
+        add_dof(r, j.dofs[d], j.limits[d], limits, {col, 0}, 1);
+        continue;
+      }
+      double lo = 0.0, hi = 0.0;
+      std::size_t worst_frame = 0;
+      double worst = 0.0;
+      for (std::size_t f = 0; f < m.frames(); ++f) {
+        const double v = m(f, col);
+        lo = f == 0 ? v : (std::min)(lo, v);
+        hi = f == 0 ? v : (std::max)(hi, v);
+        const double dev = std::abs(v - m(0, col));
+        if (dev > worst) {
+          worst = dev;
+          worst_frame = f;
+        }
+      }
+      if (worst > tol) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%.6g", worst);
+        throw conversion_error("joint '" + j.name + "' of skeleton '" + bvh.name() + "': its channel " +
+                                   detail::bvh_channel_name(j.dofs[d]) + " varies (by " + buf + " from frame 1 to frame " +
+                                   std::to_string(worst_frame + 1) +
+                                   "), and ASF allows moving positions only on the root",
+                               conversion_error::Side::source, k, conversion_error::Part::channels);
+      }
+      const double value = 0.5 * (lo + hi);
+      r.offset[static_cast<int>(dof_axis(j.dofs[d]))] += value;
+      if (!std::isfinite(r.offset[static_cast<int>(dof_axis(j.dofs[d]))])) {
+        throw conversion_error("joint '" + j.name + "' of skeleton '" + bvh.name() + "': its offset plus its constant " +
+                                   detail::bvh_channel_name(j.dofs[d]) + " overflows",
+                               conversion_error::Side::source, k, conversion_error::Part::channels);
+      }
+      rep.folded_channels.push_back(j.name + "." + detail::bvh_channel_name(j.dofs[d]));
+    }
+    raw.joints.push_back(std::move(r));
+  }
+
+  Clip out;
+  try {
+    out.skeleton = build_skeleton(raw);
+  } catch (const skeleton_error& e) {
+    throw conversion_error(std::string("the simplified skeleton is not valid: ") + e.what());
+  }
+  DEEPSIG_ASSERT(out.skeleton.dof_count() == columns.size());
+  out.motion = Motion(m.frames(), columns.size(), m.frame_time());
+  for (std::size_t f = 0; f < m.frames(); ++f) {
+    const std::span<const double> src = m.frame(f);
+    const std::span<double> dst = out.motion.frame(f);
+    for (std::size_t d = 0; d < columns.size(); ++d) {
+      dst[d] = column_count[d] == 2 ? src[columns[d][0]] + src[columns[d][1]] : src[columns[d][0]];
+    }
+  }
+  if (drop) {
+    const Joint& root = out.skeleton.joint(0);
+    for (std::uint8_t d = 0; d < root.dof_count; ++d) {
+      if (is_rotation(root.dofs[d])) continue;
+      for (std::size_t f = 0; f < m.frames(); ++f) {
+        if (!std::isfinite(out.motion(f, root.first_dof + d))) {
+          throw conversion_error("frame " + std::to_string(f + 1) + ": the position of joint '" + root.name +
+                                     "' of skeleton '" + bvh.name() + "' overflows once its parent '" +
+                                     rep.dropped_root + "' is dropped",
+                                 conversion_error::Side::source, 1, conversion_error::Part::channels);
+        }
+      }
+    }
+  }
+  return out;
+}
+
+DEEPSIG_END_NAMESPACE

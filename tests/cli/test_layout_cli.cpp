@@ -1,0 +1,144 @@
+// Drives `deepsig info --joints`, `deepsig layout` and `--layout FILE` the way a user with
+// another rig does: list the rig, write a starter layout (every guess marked), train on it,
+// index and query without the flag (the model records the layout), read clips of another rig
+// through a layout file for a model trained elsewhere, and one clear line with exit status 2
+// for a layout file that is wrong or does not fit. With DEEPSIG_DATA set, the Bandai-Namco rig.
+#include "cli/cli_fixtures.hpp"
+
+#include <cstdlib>
+#include <string>
+
+using namespace cli_test;
+
+namespace {
+
+std::size_t count(const std::string& s, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t at = s.find(what); at != std::string::npos; at = s.find(what, at + 1)) ++n;
+  return n;
+}
+
+TEST(LayoutCli, InfoJointsListsTheRig) {
+  const fs::path dir = tmp_dir("layout-joints");
+  const CliResult r = run_cli("info --joints " + sample("cmu/bvh/01_01.bvh"), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("skeleton Hips, 38 joints, 96 DOFs per frame"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("  Hips                     tx ty tz rz ry rx       rotation order ZYX"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("      LeftLeg"), std::string::npos) << r.out;  // indented by depth
+  EXPECT_NE(r.out.find("(end site)"), std::string::npos) << r.out;
+  const CliResult j = run_cli("info --joints --json " + sample("cmu/bvh/01_01.bvh"), dir);
+  ASSERT_EQ(j.status, 0) << j.err;
+  EXPECT_NE(j.out.find("{\"name\": \"Hips\", \"parent\": null, \"end_site\": false, \"dofs\": \"tx ty tz rz ry rx\", "
+                       "\"rotation_order\": \"ZYX\"}"),
+            std::string::npos)
+      << j.out;
+  EXPECT_EQ(count(j.out, "\"name\": "), 38u);
+}
+
+// deepsig layout -> train --layout -> index -> query, on the sample's CMU BVH rig (which the
+// built-in CMU layout, written for the ASF bone names, does not fit).
+TEST(LayoutCli, StarterLayoutTrainsIndexesAndQueries) {
+  const fs::path dir = tmp_dir("layout-train");
+  const std::string rig = quoted(dir / "rig.layout");
+  CliResult r = run_cli("layout " + sample("cmu/bvh/01_01.bvh") + " --name cgspeed -o " + rig, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string text = slurp(dir / "rig.layout");
+  EXPECT_NE(text.find("# guess: LeftForeArm is the left forearm (from 'forearm' and 'Left')"), std::string::npos) << text;
+  EXPECT_NE(text.find("# guess: Hips is the root"), std::string::npos) << text;
+  EXPECT_NE(text.find("channel left_arm\n  rotations LeftArm LeftForeArm LeftHand\n  joints LeftArm LeftForeArm LeftHand "
+                      "LeftFingerBase\n"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("channel right_leg\n  rotations RightUpLeg RightLeg\n"), std::string::npos) << text;
+  const std::string model = quoted(dir / "rig.dsm"), db = quoted(dir / "rig.dsdb");
+  // 131_01.bvh is another rig (3ds Max names): train on 01_01.bvh only.
+  r = run_cli("train " + sample("cmu/bvh/01_01.bvh") + " --layout " + rig + " --epochs 10 --finetune 2 -o " + model, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("wrote "), std::string::npos) << r.err;
+  r = run_cli("info " + model, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("layout cgspeed: left_arm (9 DOFs, 4 joints), right_arm (9 DOFs, 4 joints), left_leg (6 DOFs, 4 joints)"),
+            std::string::npos)
+      << r.out;
+  r = run_cli("index --model " + model + " " + sample("cmu/bvh/01_01.bvh") + " -o " + db, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = run_cli("query --db " + db + " --model " + model + " " + sample("cmu/bvh/01_01.bvh") + " --frames 1:60 --json", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("01_01.bvh"), std::string::npos) << r.out;
+  // The other sample rig's starter layout recognises its 3ds Max names.
+  r = run_cli("layout " + sample("cmu/bvh/131_01.bvh"), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("# guess: LeftShoulder is the left upper arm (from 'shoulder' and 'Left', below the collar LeftCollar)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("channel left_leg\n  rotations LeftHip LeftKnee\n"), std::string::npos) << r.out;
+}
+
+TEST(LayoutCli, ALayoutThatDoesNotFitIsOneLine) {
+  const TrainedSample t = train_sample("layout-fit");
+  const fs::path dir = t.dir;
+  const std::string rig = quoted(dir / "rig.layout");
+  ASSERT_EQ(run_cli("layout " + sample("cmu/bvh/01_01.bvh") + " -o " + rig, dir).status, 0);
+  // The CMU-trained positions model has 5 torso joints; this rig's starter layout lists 6.
+  CliResult r = run_cli("query --db " + t.db + " --model " + t.model + " --layout " + rig + " " +
+                            sample("cmu/bvh/01_01.bvh") + " --frames 1:60",
+                        dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("rig.layout: channel 'torso' has 6 joints, but the model's channel 'torso' has 5 (900 against 750 "
+                       "inputs)"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(count(r.err, "\n"), 1u) << r.err;
+  // Edited to the model's shape (drop LowerBack from the joints), the same clip is encoded.
+  std::string text = slurp(dir / "rig.layout");
+  const std::size_t at = text.find("joints Hips LowerBack ");
+  ASSERT_NE(at, std::string::npos) << text;
+  text.replace(at, 22, "joints Hips ");
+  {
+    std::ofstream(dir / "fit.layout", std::ios::binary) << text;
+  }
+  r = run_cli("query --db " + t.db + " --model " + t.model + " --layout " + quoted(dir / "fit.layout") + " " +
+                  sample("cmu/bvh/01_01.bvh") + " --frames 1:60 --json",
+              dir);
+  EXPECT_EQ(r.status, 0) << r.err;
+  // A broken layout file: file:line:col, exit 2.
+  {
+    std::ofstream(dir / "bad.layout", std::ios::binary) << "layout x\nchannel a\n  dofs Hips.rw\n";
+  }
+  r = run_cli("train " + sample("cmu/bvh") + " --layout " + quoted(dir / "bad.layout") + " -o " + quoted(dir / "x.dsm"), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("bad.layout:3:13: error: unknown DOF kind 'rw' (one of tx ty tz rx ry rz)"), std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir / "x.dsm"));
+}
+
+// The Bandai-Namco rig (DEEPSIG_DATA): the starter layout needs no edits, names its 15 guesses,
+// binds, and gives the CMU layout's positions shape (4, 4, 4, 4, 5 joints).
+TEST(LayoutCli, BandaiRigNeedsNoEdits) {
+  const char* data = std::getenv("DEEPSIG_DATA");
+  if (data == nullptr || *data == '\0') GTEST_SKIP() << "DEEPSIG_DATA is not set (the Bandai clips are in ../shared/data)";
+  const fs::path clip = fs::path(data) / "bandai" / "bvh" / "dataset-1_walk_normal_001.bvh";
+  if (!fs::exists(clip)) GTEST_SKIP() << clip << " not found";
+  const fs::path dir = tmp_dir("layout-bandai");
+  const CliResult r = run_cli("layout " + quoted(clip) + " --name bandai22", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(count(r.out, "# guess: "), 15u) << r.out;
+  EXPECT_NE(r.out.find("# guess: Hips is the root (the first joint whose position channels move)"), std::string::npos)
+      << r.out;  // not the all-zero joint_Root above it
+  EXPECT_NE(r.out.find("channel left_arm\n  rotations UpperArm_L LowerArm_L Hand_L\n  joints UpperArm_L LowerArm_L Hand_L "
+                       "Hand_L_end\n"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("channel left_leg\n  rotations UpperLeg_L LowerLeg_L\n  joints UpperLeg_L LowerLeg_L Foot_L Toes_L\n"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("channel torso\n  positions Hips\n  rotations Hips Spine Chest\n  joints Hips Spine Chest Neck Head\n"),
+            std::string::npos)
+      << r.out;
+  const CliResult cpp = run_cli("layout " + quoted(clip) + " --name bandai22 --cpp", dir);
+  ASSERT_EQ(cpp.status, 0) << cpp.err;
+  EXPECT_NE(cpp.out.find("struct bandai22_layout {"), std::string::npos) << cpp.out;
+  EXPECT_NE(cpp.out.find("{\"UpperArm_L\", deepsig::DofKind::rx},"), std::string::npos) << cpp.out;
+}
+
+}  // namespace
