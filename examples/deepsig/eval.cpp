@@ -676,6 +676,9 @@ int cmd_eval(const Args& a) {
     return eval_match(a);
   }
   if (what == "reconstruction") {
+    // Repair copies joint angles between clips of the database's rig; another rig's layout
+    // would map them onto the wrong joints.
+    if (a.value("layout")) throw usage_error("eval reconstruction does not take --layout (the model's layout is used)");
     return eval_reconstruction(a, std::vector<std::string>(a.positional.begin() + 1, a.positional.end()));
   }
   throw usage_error("eval needs 'retrieval', 'correlation', 'match' or 'reconstruction', got '" + what + "'");

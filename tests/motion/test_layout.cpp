@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "deepsig/motion/cmu_layout.hpp"
+#include "deepsig/motion/layout_spec.hpp"
 #include "motion/kin_fixtures.hpp"
 
 #include "deepsig/io/amc.hpp"
@@ -317,6 +318,42 @@ TEST(LayoutMap, NamesTheMissingBoneOrDof) {
   EXPECT_EQ(mapping_error(build_skeleton(raw)), "skeleton 'VICON' has no bone 'ltoes' (needed by layout 'cmu62')");
 }
 
+// Every missing bone at once, each with its near match (case, a namespace prefix), and the
+// name_prefix option that maps an exporter's prefixed rig onto a layout of plain names.
+TEST(LayoutMap, NamesEveryMissingBoneWithNearMatchesAndStripsAPrefix) {
+  RawSkeleton raw = cmu_like();
+  for (RawJoint& j : raw.joints) {
+    if (j.name == "lhumerus") j.name = "LHumerus";
+    if (j.name == "rfemur") j.name = "rig:rfemur";
+    if (j.name == "ltibia") j.name = "shin_l";
+  }
+  EXPECT_EQ(mapping_error(build_skeleton(raw)),
+            "skeleton 'VICON' does not fit layout 'cmu62': no bone 'lhumerus' (the skeleton has 'LHumerus'), no bone "
+            "'rfemur' (the skeleton has 'rig:rfemur'), no bone 'ltibia'");
+  // One missing bone keeps the one-line wording, with the hint inside.
+  raw = cmu_like();
+  for (RawJoint& j : raw.joints)
+    if (j.name == "thorax") j.name = "Thorax";
+  EXPECT_EQ(mapping_error(build_skeleton(raw)),
+            "skeleton 'VICON' has no bone 'thorax' (needed by layout 'cmu62'; the skeleton has 'Thorax')");
+  // Every joint with an exporter's prefix: mapped with name_prefix, to the same frame indices.
+  raw = cmu_like();
+  for (RawJoint& j : raw.joints) j.name = "mixamorig:" + j.name;
+  const Skeleton prefixed = build_skeleton(raw);
+  EXPECT_NE(mapping_error(prefixed).find("no bone 'lhumerus' (the skeleton has 'mixamorig:lhumerus')"), std::string::npos);
+  const LayoutMap<CmuLayout> plain(build_skeleton(cmu_like()));
+  const LayoutMap<CmuLayout> stripped(prefixed, "mixamorig:");
+  for (std::size_t i = 0; i < kLayoutDofCount<CmuLayout>; ++i) EXPECT_EQ(stripped.frame_index(i), plain.frame_index(i)) << i;
+  // The run-time binding gives the same hints.
+  try {
+    const BoundLayout b(make_layout_spec<CmuLayout>(), prefixed, false);
+    FAIL() << "expected skeleton_error";
+  } catch (const skeleton_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no bone 'lhumerus' (the skeleton has 'mixamorig:lhumerus')"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(LayoutMapDeathTest, ChecksShapes) {
 #if !(defined(DEEPSIG_ENABLE_ASSERTS) && DEEPSIG_ENABLE_ASSERTS)
   GTEST_SKIP() << "built with DEEPSIG_ASSERT off (DEEPSIG_TEST_ASSERTS=OFF)";
@@ -370,7 +407,12 @@ TEST(LayoutMapCorpus, BvhRigNeedsItsOwnLayout) {
   const auto data = kin_test::data_dir();
   if (!data) GTEST_SKIP() << "DEEPSIG_DATA not set; skipping the corpus layout test";
   const Clip bvh = read_bvh(*data / "cmu/bvh/01_01.bvh");
-  EXPECT_EQ(mapping_error(bvh.skeleton), "skeleton 'Hips' has no bone 'root' (needed by layout 'cmu62')");
+  // Every missing bone at once, with the near matches the rig has.
+  EXPECT_EQ(mapping_error(bvh.skeleton).rfind("skeleton 'Hips' does not fit layout 'cmu62': no bone 'root', no bone "
+                                              "'lowerback' (the skeleton has 'LowerBack'), no bone 'upperback', ",
+                                              0),
+            0u)
+      << mapping_error(bvh.skeleton);
   const LayoutMap<CmuBvhLayout> map(bvh.skeleton);
   // Frame 0 is the T-pose cgspeed added: upper legs at -/+17 degrees about z, arms -/+5.
   std::array<double, kMaxChannelSize<CmuBvhLayout>> buf{};
@@ -387,7 +429,9 @@ TEST(LayoutMapCorpus, BvhRigNeedsItsOwnLayout) {
     (void)m2;
     ADD_FAILURE() << "expected skeleton_error";
   } catch (const skeleton_error& e) {
-    EXPECT_EQ(std::string(e.what()), "skeleton 'Hips' has no bone 'LeftUpLeg' (needed by layout 'cmu_bvh31')");
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("skeleton 'Hips' does not fit layout 'cmu_bvh31': no bone 'LeftUpLeg', no bone 'LeftLeg', ", 0), 0u) << m;
+    EXPECT_NE(m.find("no bone 'LowerBack' (the skeleton has 'lowerback')"), std::string::npos) << m;
   }
 }
 
@@ -414,7 +458,7 @@ TEST(CustomLayoutExample, PrintsThePartitionAndAFrame) {
   std::ifstream in2(out);
   std::stringstream err;
   err << in2.rdbuf();
-  EXPECT_NE(err.str().find("has no bone 'LeftUpLeg'"), std::string::npos) << err.str();
+  EXPECT_NE(err.str().find("no bone 'LeftUpLeg'"), std::string::npos) << err.str();
 }
 #endif
 

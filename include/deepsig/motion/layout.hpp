@@ -232,11 +232,17 @@ class LayoutMap {
  public:
   using Layout = L;
 
-  /// Finds every DOF of L in `s`. O(layout DOFs x joints). Throws skeleton_error, naming the
-  /// skeleton, the missing bone or DOF and the layout, for example
+  /// Finds every DOF of L in `s`. O(layout DOFs x joints). `name_prefix` (for example
+  /// "mixamorig:") is removed from the front of the skeleton's joint names before they are
+  /// compared, so a layout written with plain names maps an exporter's prefixed rig. Throws
+  /// skeleton_error naming the skeleton, the layout and every missing bone or DOF at once, each
+  /// bone with a near match when the skeleton has one (same name but for case, or for a
+  /// namespace prefix such as `mixamorig:`), for example
   ///   skeleton 'VICON' has no bone 'lhumerus' (needed by layout 'cmu62')
   ///   skeleton 'VICON' bone 'lhumerus' has no DOF 'rx' (needed by layout 'cmu62')
-  explicit LayoutMap(const Skeleton& s);
+  ///   skeleton 'Hips' does not fit layout 'rig': no bone 'LeftArm' (the skeleton has
+  ///   'mixamorig:LeftArm'), no bone 'LeftForeArm' (the skeleton has 'mixamorig:LeftForeArm')
+  explicit LayoutMap(const Skeleton& s, std::string_view name_prefix = {});
 
   /// Index into a Motion frame of layout DOF `layout_dof` (an index into L::dofs).
   [[nodiscard]] std::size_t frame_index(std::size_t layout_dof) const noexcept {

@@ -197,7 +197,11 @@ inline BoundLayout::BoundLayout(const LayoutSpec& spec, const Skeleton& s, bool 
       const DofSpec& d = ch.dofs[k];
       if (!s.find_joint(d.bone)) {
         const std::string what = "no bone '" + d.bone + "'";
-        if (missing.find(what) == std::string::npos) note(what);
+        if (missing.find(what + ",") == std::string::npos && missing.find(what + " (") == std::string::npos &&
+            !missing.ends_with(what)) {
+          const std::string near = detail::near_joint_name(s, d.bone);
+          note(what + (near.empty() ? "" : " (the skeleton has '" + near + "')"));
+        }
         continue;
       }
       const auto idx = s.find_dof(d.bone, d.kind);

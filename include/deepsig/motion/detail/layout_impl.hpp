@@ -5,8 +5,10 @@
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "deepsig/config.hpp"
 #include "deepsig/error.hpp"
@@ -401,23 +403,82 @@ consteval std::array<ChannelDef, C> make_channels(const std::array<ChannelSpec, 
   return out;
 }
 
+namespace detail {
+
+/// `name` without a namespace prefix ("mixamorig:LeftArm" -> "LeftArm"; the part after the
+/// last ':'), lower-cased, for near-match hints.
+inline std::string loose_joint_name(std::string_view name) {
+  if (const std::size_t colon = name.rfind(':'); colon != std::string_view::npos) name = name.substr(colon + 1);
+  std::string out(name);
+  for (char& c : out)
+    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
+  return out;
+}
+
+/// A joint of `s` (not an end site) whose name equals `bone` but for case or a namespace
+/// prefix, or "" if there is none.
+inline std::string near_joint_name(const Skeleton& s, std::string_view bone) {
+  const std::string want = loose_joint_name(bone);
+  for (const Joint& j : s.joints())
+    if (!j.end_site && loose_joint_name(j.name) == want) return j.name;
+  return {};
+}
+
+/// Index of the (non end-site) joint of `s` whose name is `prefix` + `bone`, or `bone` when
+/// the joint's name does not start with `prefix`.
+inline std::optional<std::size_t> find_joint_with_prefix(const Skeleton& s, std::string_view bone,
+                                                         std::string_view prefix) {
+  if (prefix.empty()) return s.find_joint(bone);
+  for (std::size_t i = 0; i < s.joint_count(); ++i) {
+    const Joint& j = s.joint(i);
+    if (j.end_site) continue;
+    std::string_view name = j.name;
+    if (name.size() >= prefix.size() && name.substr(0, prefix.size()) == prefix) name.remove_prefix(prefix.size());
+    if (name == bone) return i;
+  }
+  return std::nullopt;
+}
+
+}  // namespace detail
+
 template <SkeletonLayout L>
-LayoutMap<L>::LayoutMap(const Skeleton& s) : skeleton_dofs_(s.dof_count()) {
-  const std::string_view layout = L::name;
-  auto needed = [&] { return " (needed by layout '" + std::string(layout) + "')"; };
+LayoutMap<L>::LayoutMap(const Skeleton& s, std::string_view name_prefix) : skeleton_dofs_(s.dof_count()) {
+  const std::string layout(L::name);
+  // Every missing bone (once) and DOF, in the layout's order.
+  std::vector<std::string> missing;
+  std::string single;  // the message when exactly one thing is missing (the original wording)
   for (std::size_t i = 0; i < L::dofs.size(); ++i) {
     const DofRef& ref = L::dofs[i];
-    const auto joint = s.find_joint(ref.bone);
+    const std::string bone(ref.bone);
+    const auto joint = detail::find_joint_with_prefix(s, ref.bone, name_prefix);
     if (!joint) {
-      throw skeleton_error("skeleton '" + s.name() + "' has no bone '" + std::string(ref.bone) + "'" +
-                           needed());
+      const std::string what = "no bone '" + bone + "'";
+      bool seen = false;
+      for (const std::string& m : missing) seen = seen || m.rfind(what, 0) == 0;
+      if (seen) continue;
+      const std::string near = detail::near_joint_name(s, ref.bone);
+      missing.push_back(what + (near.empty() ? "" : " (the skeleton has '" + near + "')"));
+      single = "skeleton '" + s.name() + "' has no bone '" + bone + "' (needed by layout '" + layout + "'" +
+               (near.empty() ? "" : "; the skeleton has '" + near + "'") + ")";
+      continue;
     }
-    const auto dof = s.find_dof(ref.bone, ref.kind);
+    const Joint& jt = s.joint(*joint);
+    std::optional<std::size_t> dof;
+    for (std::uint8_t k = 0; k < jt.dof_count && !dof; ++k)
+      if (jt.dofs[k] == ref.kind) dof = jt.first_dof + k;
     if (!dof) {
-      throw skeleton_error("skeleton '" + s.name() + "' bone '" + std::string(ref.bone) + "' has no DOF '" +
-                           std::string(dof_name(ref.kind)) + "'" + needed());
+      missing.push_back("no DOF '" + std::string(dof_name(ref.kind)) + "' on bone '" + bone + "'");
+      single = "skeleton '" + s.name() + "' bone '" + bone + "' has no DOF '" + std::string(dof_name(ref.kind)) +
+               "' (needed by layout '" + layout + "')";
+      continue;
     }
     frame_index_[i] = static_cast<std::uint32_t>(*dof);
+  }
+  if (missing.size() == 1) throw skeleton_error(single);
+  if (!missing.empty()) {
+    std::string list;
+    for (const std::string& m : missing) list += (list.empty() ? "" : ", ") + m;
+    throw skeleton_error("skeleton '" + s.name() + "' does not fit layout '" + layout + "': " + list);
   }
   for (std::size_t k = 0; k < L::channel_dofs.size(); ++k) {
     channel_frame_index_[k] = frame_index_[L::channel_dofs[k]];
