@@ -12,6 +12,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <random>
@@ -174,5 +175,19 @@ void BM_MultiplyAddPeak(benchmark::State& state) {
 }
 BENCHMARK(BM_MultiplyAddPeak);
 #endif
+
+// The cost of handing a product to GemmWorkers: one run() of two empty tasks (the caller and
+// one worker), with the worker spinning (spin_us:100, the default) or always asleep (spin_us:0).
+// docs/benchmarks.md quotes it for the spin-then-sleep hand-off.
+void BM_WorkersHandoff(benchmark::State& state) {
+  deepsig::GemmWorkers workers(2, std::chrono::microseconds(state.range(0)));
+  std::size_t sink[2] = {0, 0};
+  for (auto _ : state) {
+    workers.run(2, [&](std::size_t i) { ++sink[i]; });
+    benchmark::DoNotOptimize(sink);
+  }
+  if (sink[0] != sink[1]) state.SkipWithError("a task did not run");
+}
+BENCHMARK(BM_WorkersHandoff)->Arg(100)->Arg(0)->ArgName("spin_us")->UseRealTime();
 
 BENCHMARK_MAIN();

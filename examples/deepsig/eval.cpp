@@ -231,7 +231,8 @@ int eval_retrieval(const Args& a) {
   if (!model.trained()) throw input_error(*model_path + " is not a trained model");
   Progress progress;
   const std::optional<fs::path> asf = a.value("asf") ? std::optional<fs::path>(*a.value("asf")) : std::nullopt;
-  const EvalSet set = build_eval_set(*labels, model, input_layout(a, model), asf, fps, progress);
+  const deepsig::LayoutSpec layout = input_layout(a, model);  // read once: the set and the --fit data
+  const EvalSet set = build_eval_set(*labels, model, layout, asf, fps, progress);
   const std::size_t n = set.features.rows();
   if (n < 2) throw input_error(*labels + ": fewer than two segments to evaluate");
   const auto views = set.features.views();
@@ -241,7 +242,7 @@ int eval_retrieval(const Args& a) {
   std::string fitted_on = "the evaluated set";
   if (!a.values("fit").empty()) {
     const SegmentSpec fit_spec = parse_segment_spec(a.value_or("segments", "auto"));
-    Corpus fit = build_corpus(a.values("fit"), fit_spec, input_layout(a, model), model.features(), std::nullopt, fps, progress);
+    Corpus fit = build_corpus(a.values("fit"), fit_spec, layout, model.features(), std::nullopt, fps, progress);
     fit_set = std::move(fit.features);
     fitted_on = std::to_string(fit_set.rows()) + " segments (" + fit_spec.describe() + ") of the --fit data";
   }

@@ -158,7 +158,12 @@ TEST(ReconstructCli, EvaluationRefusesDatabaseClipsAndReportsEveryMethod) {
 
   // A database without 16_15 and 16_05: they are held out.
   std::string rest;
-  for (const char* f : {"02_01", "02_03", "02_04", "09_06", "14_14", "49_06"}) rest += " " + sample("cmu/amc/" + std::string(f) + ".amc");
+  // (append: GCC 12 reports a false -Wrestrict on `" " + sample(...)` here)
+  for (const char* f : {"02_01", "02_03", "02_04", "09_06", "14_14", "49_06"}) {
+    std::string file = "cmu/amc/";
+    file.append(f).append(".amc");
+    rest.append(" ").append(sample(file));
+  }
   const std::string db = quoted(t.dir / "rest.dsdb");
   CliResult r = run_cli("index --model " + t.model + rest + " -o " + db, t.dir);
   ASSERT_EQ(r.status, 0) << r.err;

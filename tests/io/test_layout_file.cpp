@@ -167,6 +167,9 @@ TEST(LayoutFile, BindsToABvhSkeleton) {
     const std::string m = e.what();
     EXPECT_NE(m.find("no bone 'UpperArm_l'"), std::string::npos) << m;
     EXPECT_NE(m.find("no bone 'Elbow'"), std::string::npos) << m;
+    // Each missing bone once, although all three of its DOFs are missing.
+    EXPECT_EQ(m.find("no bone 'Elbow'"), m.rfind("no bone 'Elbow'")) << m;
+    EXPECT_NE(m.find("no bone 'UpperArm_l' (the skeleton has 'UpperArm_L')"), std::string::npos) << m;
   }
 }
 

@@ -12,6 +12,7 @@
 // lacks in one message, so a user fixes a rig in one go.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -185,6 +186,7 @@ inline BoundLayout::BoundLayout(const LayoutSpec& spec, const Skeleton& s, bool 
     : skeleton_dofs_(s.dof_count()) {
   spec.validate();
   std::string missing;
+  std::vector<std::string> missing_bones, missing_joints;  // each named once
   auto note = [&](const std::string& what) {
     if (!missing.empty()) missing += ", ";
     missing += what;
@@ -196,11 +198,10 @@ inline BoundLayout::BoundLayout(const LayoutSpec& spec, const Skeleton& s, bool 
     for (std::size_t k = 0; k < ch.dofs.size(); ++k) {
       const DofSpec& d = ch.dofs[k];
       if (!s.find_joint(d.bone)) {
-        const std::string what = "no bone '" + d.bone + "'";
-        if (missing.find(what + ",") == std::string::npos && missing.find(what + " (") == std::string::npos &&
-            !missing.ends_with(what)) {
+        if (std::find(missing_bones.begin(), missing_bones.end(), d.bone) == missing_bones.end()) {
+          missing_bones.push_back(d.bone);
           const std::string near = detail::near_joint_name(s, d.bone);
-          note(what + (near.empty() ? "" : " (the skeleton has '" + near + "')"));
+          note("no bone '" + d.bone + "'" + (near.empty() ? "" : " (the skeleton has '" + near + "')"));
         }
         continue;
       }
@@ -227,8 +228,10 @@ inline BoundLayout::BoundLayout(const LayoutSpec& spec, const Skeleton& s, bool 
       for (std::size_t i = 0; i < s.joint_count() && !idx; ++i)
         if (s.joint(i).end_site && s.joint(i).name == j) idx = i;
       if (!idx) {
-        const std::string what = "no joint '" + j + "'";
-        if (missing.find(what) == std::string::npos) note(what);
+        if (std::find(missing_joints.begin(), missing_joints.end(), j) == missing_joints.end()) {
+          missing_joints.push_back(j);
+          note("no joint '" + j + "'");
+        }
         continue;
       }
       joints_[c].push_back(static_cast<std::uint32_t>(*idx));

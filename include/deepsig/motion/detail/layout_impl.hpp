@@ -1,6 +1,7 @@
 // deepsig: implementation of motion/layout.hpp. Include motion/layout.hpp instead.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <concepts>
 #include <cstddef>
@@ -446,26 +447,22 @@ LayoutMap<L>::LayoutMap(const Skeleton& s, std::string_view name_prefix) : skele
   const std::string layout(L::name);
   // Every missing bone (once) and DOF, in the layout's order.
   std::vector<std::string> missing;
+  std::vector<std::string_view> missing_bones;  // each named once
   std::string single;  // the message when exactly one thing is missing (the original wording)
   for (std::size_t i = 0; i < L::dofs.size(); ++i) {
     const DofRef& ref = L::dofs[i];
     const std::string bone(ref.bone);
     const auto joint = detail::find_joint_with_prefix(s, ref.bone, name_prefix);
     if (!joint) {
-      const std::string what = "no bone '" + bone + "'";
-      bool seen = false;
-      for (const std::string& m : missing) seen = seen || m.rfind(what, 0) == 0;
-      if (seen) continue;
+      if (std::find(missing_bones.begin(), missing_bones.end(), ref.bone) != missing_bones.end()) continue;
+      missing_bones.push_back(ref.bone);
       const std::string near = detail::near_joint_name(s, ref.bone);
-      missing.push_back(what + (near.empty() ? "" : " (the skeleton has '" + near + "')"));
+      missing.push_back("no bone '" + bone + "'" + (near.empty() ? "" : " (the skeleton has '" + near + "')"));
       single = "skeleton '" + s.name() + "' has no bone '" + bone + "' (needed by layout '" + layout + "'" +
                (near.empty() ? "" : "; the skeleton has '" + near + "'") + ")";
       continue;
     }
-    const Joint& jt = s.joint(*joint);
-    std::optional<std::size_t> dof;
-    for (std::uint8_t k = 0; k < jt.dof_count && !dof; ++k)
-      if (jt.dofs[k] == ref.kind) dof = jt.first_dof + k;
+    const std::optional<std::size_t> dof = s.find_dof(s.joint(*joint).name, ref.kind);
     if (!dof) {
       missing.push_back("no DOF '" + std::string(dof_name(ref.kind)) + "' on bone '" + bone + "'");
       single = "skeleton '" + s.name() + "' bone '" + bone + "' has no DOF '" + std::string(dof_name(ref.kind)) +

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# The Bandai-Namco evaluation of docs/evaluation.md ("Another studio's rig"): a starter layout
+# written by `deepsig layout` (unedited), retrieval over the contents with at least 5 clips (each
+# clip one segment) for a model trained on the Bandai clips and for the CMU positions model read
+# through the Bandai layout, and the two cross-rig queries against the CMU corpus.
+# The Bandai clips are non-commercial (CC BY-NC 4.0): they are read from $DEEPSIG_DATA, never copied.
+# usage: scripts/eval_bandai.sh [OUT_DIR]   (needs DEEPSIG_DATA and a built deepsig)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+: "${DEEPSIG_DATA:?set DEEPSIG_DATA to the shared data folder (it holds bandai/ and cmu/)}"
+deepsig=${DEEPSIG:-build/bin/deepsig}
+out=${1:-out/bandai}
+mkdir -p "$out"
+bandai="$DEEPSIG_DATA/bandai"
+"$deepsig" layout "$bandai/bvh/dataset-1_bow_active_001.bvh" --name bandai22 -o "$out/bandai.layout"
+# labels.tsv without the contents of fewer than 5 clips, file paths made absolute.
+awk -F'\t' -v dir="$bandai/" 'NR == 1 { print; next } { n[$2]++; row[NR] = $0; cls[NR] = $2; file[NR] = $1 }
+  END { for (i = 2; i <= NR; i++) if (n[cls[i]] >= 5) { sub(/^[^\t]*/, dir file[i], row[i]); print row[i] } }' \
+  "$bandai/labels.tsv" > "$out/labels5.tsv"
+echo "evaluated: $(( $(wc -l < "$out/labels5.tsv") - 1 )) clips"
+"$deepsig" train "$bandai/bvh" --layout "$out/bandai.layout" -o "$out/bandai.dsm"
+# Status 2 from train and index: some CMU files were skipped (13_29-13_31 have no ASF in the corpus).
+skipped_ok() { "$@" || [ $? -eq 2 ]; }
+skipped_ok "$deepsig" train "$DEEPSIG_DATA/cmu/amc" -o "$out/cmu_pos.dsm"
+echo "== protocol 1: trained on the Bandai clips"
+"$deepsig" eval retrieval --model "$out/bandai.dsm" --labels "$out/labels5.tsv"
+echo "== protocol 2: the CMU positions model through the Bandai layout"
+"$deepsig" eval retrieval --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" --labels "$out/labels5.tsv"
+skipped_ok "$deepsig" index --model "$out/cmu_pos.dsm" "$DEEPSIG_DATA/cmu/amc" -o "$out/cmu_pos.dsdb"
+for q in walk_normal_001 run_normal_001; do
+  echo "== cross-rig query: $q against the CMU corpus"
+  "$deepsig" query --db "$out/cmu_pos.dsdb" --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" \
+    "$bandai/bvh/dataset-1_$q.bvh" --segments clip -k 7 --stick "$out/$q.svg"
+done
