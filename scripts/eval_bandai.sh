@@ -27,8 +27,25 @@ echo "== protocol 1: trained on the Bandai clips"
 echo "== protocol 2: the CMU positions model through the Bandai layout"
 "$deepsig" eval retrieval --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" --labels "$out/labels5.tsv"
 skipped_ok "$deepsig" index --model "$out/cmu_pos.dsm" "$DEEPSIG_DATA/cmu/amc" -o "$out/cmu_pos.dsdb"
+# The contents walk, walk-left and walk-right differ only in the direction the actor faces in the
+# room (walk-left turns left, then walks forward), which the features remove: also with the three
+# merged into one "walk".
+awk -F'\t' 'BEGIN { OFS = "\t" } NR > 1 && ($2 == "walk-left" || $2 == "walk-right") { $2 = "walk" } { print }' \
+  "$out/labels5.tsv" > "$out/labels5_merged.tsv"
+echo "== protocol 1, walk-left and walk-right merged into walk"
+"$deepsig" eval retrieval --model "$out/bandai.dsm" --labels "$out/labels5_merged.tsv"
+echo "== protocol 2, walk-left and walk-right merged into walk"
+"$deepsig" eval retrieval --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" --labels "$out/labels5_merged.tsv"
+# What each retrieved CMU trial is, from the corpus's trial descriptions.
+describe() {
+  grep -o '[^/ ]*\.amc' | sed 's/\.amc$//' | while read -r t; do
+    grep -m1 -P "^$t\t" "$DEEPSIG_DATA/cmu/cmu-mocap-index-text.txt" | cut -f2
+  done | sort | uniq -c | sort -rn
+}
 for q in walk_normal_001 run_normal_001; do
-  echo "== cross-rig query: $q against the CMU corpus"
+  echo "== cross-rig query: $q against the CMU corpus, automatic segments, top 7 of each"
   "$deepsig" query --db "$out/cmu_pos.dsdb" --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" \
-    "$bandai/bvh/dataset-1_$q.bvh" --segments clip -k 7 --stick "$out/$q.svg"
+    "$bandai/bvh/dataset-1_$q.bvh" -k 7 --stick "$out/$q.svg" | tee "$out/$q.txt"
+  echo "-- the CMU descriptions of the results:"
+  grep '\.amc ' "$out/$q.txt" | describe
 done

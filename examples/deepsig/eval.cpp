@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -54,6 +55,11 @@ struct EvalSet {
   std::vector<std::string> label_names;
   std::size_t clips = 0;
   std::string protocol;
+  // "Each clip one segment" only: every evaluated segment's automatic segments (the cuts of
+  // its clip inside its range, or the range itself when none fits), for clip matching.
+  // Segment i's parts are rows part_first[i] .. part_first[i + 1] - 1 of `parts`.
+  deepsig::FeatureSet parts;
+  std::vector<std::size_t> part_first{0};
 };
 
 // The frame rate of the "raw frames" of the DTW baseline (see docs/evaluation.md).
@@ -114,6 +120,7 @@ EvalSet build_eval_set(const fs::path& labels, const deepsig::Model& model, cons
   const std::vector<deepsig::SegmentRow> rows = deepsig::read_segment_table(labels, opt);
   EvalSet set;
   set.features = deepsig::FeatureSet(model.input_sizes());
+  set.parts = deepsig::FeatureSet(model.input_sizes());
   set.protocol = segments ? "automatic segments labelled by majority overlap, the query's own trial excluded"
                           : "each clip one segment";
   std::vector<fs::path> files;
@@ -127,11 +134,22 @@ EvalSet build_eval_set(const fs::path& labels, const deepsig::Model& model, cons
     deepsig::FeatureExtractor fx(layout, model.features(), l.clip.skeleton);
     const deepsig::Motion& m = l.clip.motion;
     if (!segments) {
+      const std::vector<deepsig::FrameRange> cuts = cut(m, fx.bound(), SegmentSpec{});
       for (const deepsig::SegmentRow& r : rows) {
         if (r.file != files[fi]) continue;
-        add_segment(set, fx, layout, model.features(), l.clip.skeleton, m, deepsig::check_range(r, m.frames()));
+        const deepsig::FrameRange range = deepsig::check_range(r, m.frames());
+        add_segment(set, fx, layout, model.features(), l.clip.skeleton, m, range);
         set.labels.push_back(label_id(set, r.label));
         set.groups.push_back(static_cast<int>(set.groups.size()));
+        // Its parts: the automatic cuts of the clip that lie inside the range.
+        std::size_t parts = 0;
+        for (const deepsig::FrameRange& c : cuts) {
+          if (c.first < range.first || c.last > range.last) continue;
+          fx.extract(m, c, set.parts.add_row());
+          ++parts;
+        }
+        if (parts == 0) fx.extract(m, range, set.parts.add_row());
+        set.part_first.push_back(set.parts.rows());
       }
     } else {
       const std::vector<deepsig::FrameRange> cuts = cut(m, fx.bound(), SegmentSpec{});
@@ -263,6 +281,40 @@ int eval_retrieval(const Args& a) {
     return deepsig::evaluate_leave_one_out(n, deepsig::CodeHammingDistance{w, model.words_per_signature()}, set.labels,
                                            set.groups, threads);
   });
+  if (set.part_first.size() == n + 1) {
+    // Clip matching (index/match.hpp): each evaluated clip is the sequence of its automatic
+    // segments' signatures; two clips compare by DTW over them with the Hamming distance as
+    // the cell cost, divided by the two lengths as the dtw baseline does.
+    timed("deep-match", [&] {
+      const std::size_t words = model.words_per_signature();
+      std::vector<std::uint32_t> w(set.parts.rows() * words);
+      model.encode(set.parts.views(), w);
+      std::vector<double> d(n * n, 0.0);
+      std::atomic<std::size_t> next{0};
+      auto work = [&] {
+        for (std::size_t i = next++; i < n; i = next++) {
+          for (std::size_t j = i + 1; j < n; ++j) {
+            const std::size_t a0 = set.part_first[i], b0 = set.part_first[j];
+            const std::size_t na = set.part_first[i + 1] - a0, nb = set.part_first[j + 1] - b0;
+            auto cost = [&](std::size_t x, std::size_t y) {
+              const std::uint32_t* p = w.data() + (a0 + x) * words;
+              const std::uint32_t* q = w.data() + (b0 + y) * words;
+              int differ = 0;
+              for (std::size_t k = 0; k < words; ++k) differ += std::popcount(p[k] ^ q[k]);
+              return static_cast<double>(differ);
+            };
+            d[i * n + j] = d[j * n + i] = deepsig::dtw(na, nb, cost).cost / static_cast<double>(na + nb);
+          }
+        }
+      };
+      {
+        std::vector<std::jthread> pool;
+        for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
+        work();
+      }
+      return deepsig::evaluate_leave_one_out(n, std::span<const double>(d), set.labels, set.groups, threads);
+    });
+  }
   timed("simhash", [&] {
     deepsig::SimHashCoder coder;
     coder.fit(fit_views, bits, seed);

@@ -47,7 +47,7 @@ TEST(RetrievalCli, TrainIndexAndInfo) {
       << r.out;
   EXPECT_NE(r.out.find("features positions x 50 frames; layers 200-128-64-32, 160-bit signatures"), std::string::npos)
       << r.out;
-  EXPECT_NE(r.out.find("deepsig database (format 1)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("deepsig database (format 2)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("in 8 clips, 5 x 32-bit signatures; model: layout cmu62, features positions"), std::string::npos)
       << r.out;
   const CliResult j = run_cli("info --json " + t.model + " " + t.db, t.dir);
@@ -176,7 +176,7 @@ TEST(RetrievalCli, EvalRetrievalReportsEveryMethod) {
   const CliResult r = run_cli("eval retrieval --model " + t.model + " --labels " + quoted(t.dir / "labels.tsv") + " --json",
                               t.dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  for (const char* name : {"deep", "simhash", "pcasign", "euclidean", "dtw", "random"}) {
+  for (const char* name : {"deep", "deep-match", "simhash", "pcasign", "euclidean", "dtw", "random"}) {
     const std::size_t at = r.out.find(std::string("{\"name\": \"") + name + "\", \"p_at_1\": ");
     ASSERT_NE(at, std::string::npos) << name << "\n" << r.out;
     const double p1 = number_after(r.out, "\"p_at_1\": ", at);
@@ -190,6 +190,27 @@ TEST(RetrievalCli, EvalRetrievalReportsEveryMethod) {
     // One relevant item among 5 candidates: P@7 is exactly 1/7.
     EXPECT_NEAR(p7, 1.0 / 7.0, 1e-6) << name;
   }
+}
+
+// Clip matching compares clips by DTW over their automatic segments' signatures: a clip listed
+// twice is its own twin's nearest neighbour at distance 0.
+TEST(RetrievalCli, EvalRetrievalClipMatchingFindsTheTwin) {
+  const Trained& t = trained();
+  {
+    std::ofstream labels(t.dir / "twins.tsv");
+    const fs::path amc = fs::path(DEEPSIG_SAMPLE_DIR) / "cmu/amc";
+    labels << "file\tclass\n";
+    for (const char* clip : {"02_01", "09_06", "16_15"}) {
+      for (int twice = 0; twice < 2; ++twice) labels << (amc / (std::string(clip) + ".amc")).string() << "\t" << clip << "\n";
+    }
+  }
+  const CliResult r = run_cli("eval retrieval --model " + t.model + " --labels " + quoted(t.dir / "twins.tsv") + " --json",
+                              t.dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::size_t at = r.out.find("{\"name\": \"deep-match\", \"p_at_1\": ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  EXPECT_EQ(number_after(r.out, "\"p_at_1\": ", at), 1.0) << r.out;
+  EXPECT_EQ(number_after(r.out, "\"queries\": ", at), 6.0) << r.out;
 }
 
 TEST(RetrievalCli, TheSharedCorpusEndToEnd) {

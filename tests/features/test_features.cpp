@@ -231,6 +231,49 @@ TEST(Features, BothKindsWorkOnABvhRigWithItsOwnLayout) {
   }
 }
 
+// A motionless dummy root above the real one (Bandai-Namco's joint_Root above Hips, six zero
+// channels): the features are relative to the layout's root (the joint of its first
+// translation DOF, Hips), so they are the same as without the dummy.
+TEST(Features, ADummyRootAboveTheLayoutsRootChangesNothing) {
+  const Clip clip = read_bvh(kSample / "cmu/bvh/01_01.bvh");
+  std::string text = write_bvh(clip.skeleton, clip.motion);
+  // Wrap the hierarchy in joint_Root and give every frame its six zero values first.
+  const std::size_t root = text.find("ROOT ");
+  const std::size_t motion = text.find("MOTION\n");
+  ASSERT_NE(root, std::string::npos);
+  ASSERT_NE(motion, std::string::npos);
+  std::string wrapped = text.substr(0, root);
+  wrapped.append("ROOT joint_Root\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\nJOINT ");
+  wrapped.append(text, root + 5, motion - root - 5);
+  wrapped.append("}\n");
+  const std::size_t frames_at = text.find("Frame Time:", motion);
+  const std::size_t first_line = text.find('\n', frames_at) + 1;
+  wrapped.append(text, motion, first_line - motion);
+  for (std::size_t at = first_line; at < text.size();) {
+    const std::size_t end = text.find('\n', at);
+    wrapped.append("0 0 0 0 0 0 ");
+    wrapped.append(text, at, end - at + 1);
+    at = end + 1;
+  }
+  const Clip dummy = parse_bvh(wrapped, "dummy.bvh");
+  ASSERT_EQ(dummy.skeleton.joint_count(), clip.skeleton.joint_count() + 1);
+  const LayoutSpec spec = bvh_spec();
+  const std::vector<FrameRange> ranges{{100, 299}, {1000, 1119}};
+  for (const FeatureKind kind : {FeatureKind::angles, FeatureKind::positions}) {
+    FeatureExtractor fa(spec, FeatureSpec{kind, 50}, clip.skeleton), fb(spec, FeatureSpec{kind, 50}, dummy.skeleton);
+    FeatureSet a(fa.input_sizes()), b(fb.input_sizes());
+    fa.extract_all(clip.motion, ranges, a);
+    fb.extract_all(dummy.motion, ranges, b);
+    for (std::size_t r = 0; r < ranges.size(); ++r) {
+      for (std::size_t c = 0; c < 5; ++c) {
+        for (std::size_t i = 0; i < a.row(c, r).size(); ++i) {
+          ASSERT_NEAR(a.row(c, r)[i], b.row(c, r)[i], 1e-5) << feature_kind_name(kind) << " row " << r << " channel " << c << " " << i;
+        }
+      }
+    }
+  }
+}
+
 TEST(Features, RunTimeLayoutGivesTheCompileTimeVelocityWeights) {
   const BoundLayout bound(make_layout_spec<CmuLayout>(), walk().skeleton, false);
   const VelocityWeights rt = velocity_weights(bound);

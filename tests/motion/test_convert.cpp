@@ -652,10 +652,10 @@ TEST(ForeignRig, DummyRootAndConstantChannelsKeepForwardKinematics) {
   EXPECT_EQ(hips.name, "Hips");
   EXPECT_EQ(hips.offset, (Vec3{1, 90, -40}));
   EXPECT_EQ(hips.dof_count, 6);
-  // deepsig adds position channels to OFFSET: a constant channel equal to the OFFSET folds
-  // into twice the OFFSET, where forward kinematics of the file puts the joint.
+  // A BVH position channel replaces the OFFSET on its axis: a constant channel equal to the
+  // OFFSET folds into the OFFSET itself, where forward kinematics of the file puts the joint.
   const Joint& spine = simple.skeleton.joint(*simple.skeleton.find_joint("Spine"));
-  EXPECT_NEAR(spine.offset.x, 30.0, 1e-12);
+  EXPECT_NEAR(spine.offset.x, 15.0, 1e-12);
   EXPECT_NEAR(spine.offset.y, 5e-06, 1e-18);
   EXPECT_EQ(spine.dof_count, 3);
   EXPECT_EQ(simple.motion.dofs(), 6u + 3u * 3u);

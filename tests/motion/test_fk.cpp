@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -110,6 +111,47 @@ TEST(ForwardKinematics, TranslationOnAnyJoint) {
   expect_vec_near(t[1].position, {-4, 4, 1}, 1e-12);
 }
 
+// BVH position channels give the joint's position on their axes in place of the OFFSET (as
+// MotionBuilder, Blender and three.js read them), so a rig that repeats every OFFSET in its
+// channels keeps its bone lengths; the rest pose puts each joint at its OFFSET.
+constexpr const char* kChannelsEverywhere =
+    "HIERARCHY\nROOT Hips\n{\n  OFFSET 5 90 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    "  JOINT Spine\n  {\n    OFFSET 0 10 0\n    CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    "    End Site\n    {\n      OFFSET 0 20 0\n    }\n  }\n}\n"
+    "MOTION\nFrames: 1\nFrame Time: 0.0333333\n1 92 3 90 0 0  0 10 0 0 0 0\n";
+
+TEST(ForwardKinematics, BvhPositionChannelsReplaceTheOffset) {
+  const Clip c = parse_bvh(kChannelsEverywhere, "channels.bvh");
+  const auto t = forward_kinematics(c.skeleton, c.motion.frame(0));
+  expect_vec_near(t[0].position, {1, 92, 3}, 1e-12);   // the channels, not OFFSET + channels
+  expect_vec_near(t[1].position, {-9, 92, 3}, 1e-12);  // + Rz(90) (0, 10, 0), not (0, 20, 0)
+  expect_vec_near(t[2].position, {-29, 92, 3}, 1e-12);
+  EXPECT_LT(kin_test::worst_bone_length_error(c.skeleton, c.motion), 1e-12);
+  // The rest pose: each joint at its OFFSET, whatever the channels say.
+  const std::vector<double> rest = rest_frame(c.skeleton);
+  const std::vector<double> want{5, 90, 0, 0, 0, 0, 0, 10, 0, 0, 0, 0};
+  EXPECT_EQ(rest, want);
+  const auto r = forward_kinematics(c.skeleton, rest);
+  expect_vec_near(r[2].position, {5, 120, 0}, 1e-12);
+  // An ASF-style joint (translations added to the offset) is written as offset + value, so
+  // the file read back places it the same.
+  RawSkeleton raw;
+  raw.name = "asf_style";
+  raw.format = SourceFormat::bvh;
+  raw.joints.push_back(joint("root", -1, {5, 0, 0},
+                             {DofKind::tx, DofKind::ty, DofKind::tz, DofKind::rz, DofKind::ry, DofKind::rx},
+                             RotationConvention::matrix_order));
+  raw.joints.push_back(end_site("tip", 0, {0, 1, 0}));
+  const Skeleton added = build_skeleton(raw);
+  Motion m(1, 6, 0.01);
+  m(0, 0) = 1;
+  m(0, 1) = 2;
+  const Clip back = parse_bvh(write_bvh(added, m), "added.bvh");
+  EXPECT_EQ(back.motion(0, 0), 6.0);
+  expect_vec_near(forward_kinematics(back.skeleton, back.motion.frame(0))[1].position,
+                  forward_kinematics(added, m.frame(0))[1].position, 1e-12);
+}
+
 TEST(ForwardKinematics, OverloadsAgreeAndPreserveBoneLengths) {
   for (std::uint32_t seed = 1; seed <= 20; ++seed) {
     const Skeleton s = build_skeleton(seed % 2 ? kin_test::random_asf(seed) : kin_test::random_bvh(seed));
@@ -182,6 +224,29 @@ TEST(ForwardKinematicsCorpus, BoneLengthsHoldForEveryFrame) {
     ASSERT_GT(m.frames(), 0u) << c.amc;
     EXPECT_LT(kin_test::worst_bone_length_error(s, m), 1e-6) << c.amc;
   }
+}
+
+// The Bandai-Namco rig (DEEPSIG_DATA/bandai, CC BY-NC 4.0, read from there) lists 6 channels on
+// every joint and repeats each OFFSET in them: its bones keep their OFFSET lengths.
+TEST(ForwardKinematicsCorpus, BandaiBonesKeepTheirOffsetLengths) {
+  const auto data = kin_test::data_dir();
+  if (!data) GTEST_SKIP() << "DEEPSIG_DATA not set; skipping the Bandai FK test";
+  const std::filesystem::path file = *data / "bandai/bvh/dataset-1_walk_normal_001.bvh";
+  if (!std::filesystem::exists(file)) GTEST_SKIP() << file << " not found";
+  const Clip c = read_bvh(file);
+  // Every joint below Hips (joint 1, which carries the root motion under the dummy root).
+  const std::vector<Vec3> p = world_positions(c.skeleton, c.motion);
+  const std::size_t n = c.skeleton.joint_count();
+  ASSERT_GT(n, 10u);
+  double worst = 0.0;
+  for (std::size_t f = 0; f < c.motion.frames(); ++f) {
+    for (std::size_t j = 2; j < n; ++j) {
+      const Joint& jt = c.skeleton.joint(j);
+      const double d = norm(p[f * n + j] - p[f * n + static_cast<std::size_t>(jt.parent)]);
+      worst = (std::max)(worst, std::abs(d - norm(jt.offset)));
+    }
+  }
+  EXPECT_LT(worst, 1e-6);  // in cm; adding channels to OFFSET made every bone twice as long
 }
 
 }  // namespace

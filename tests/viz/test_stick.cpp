@@ -124,6 +124,32 @@ TEST(StickView, BvhIsYUpAndAJumpRises) {
   EXPECT_GT(highest_low, 0.05) << "both feet leave the ground";
 }
 
+// A motionless dummy root on the floor above the pelvis (Bandai-Namco's joint_Root above Hips):
+// it is drawn at the pelvis, so a figure far from the room's origin stays one figure wide.
+TEST(StickView, ADummyRootIsDrawnAtThePelvis) {
+  const std::string text =
+      "HIERARCHY\nROOT joint_Root\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+      "  JOINT Hips\n  {\n    OFFSET 0 90 0\n    CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+      "    JOINT Head\n    {\n      OFFSET 0 80 0\n      CHANNELS 3 Zrotation Xrotation Yrotation\n"
+      "      End Site\n      {\n        OFFSET 0 10 0\n      }\n    }\n"
+      "    JOINT Foot\n    {\n      OFFSET 10 -90 0\n      CHANNELS 3 Zrotation Xrotation Yrotation\n"
+      "      End Site\n      {\n        OFFSET 0 0 10\n      }\n    }\n  }\n}\n"
+      "MOTION\nFrames: 2\nFrame Time: 0.0333333\n"
+      "0 0 0 0 0 0  800 90 0 0 0 0  0 0 0  0 0 0\n"
+      "0 0 0 0 0 0  850 90 0 0 0 0  0 0 0  0 0 0\n";
+  const Clip c = parse_bvh(text, "dummy.bvh");
+  const StickTrack t = stick_track({&c.skeleton, &c.motion, all_frames(c.motion), "dummy"}, evenly_spaced_frames(all_frames(c.motion), 2));
+  ASSERT_EQ(t.frames.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    double lo = 1e9, hi = -1e9;
+    for (std::size_t k = 0; k < t.joints; ++k) {
+      lo = std::min(lo, t.points[2 * (i * t.joints + k)]);
+      hi = std::max(hi, t.points[2 * (i * t.joints + k)]);
+    }
+    EXPECT_LT(hi - lo, 0.2) << "pose " << i << ": the floor point at the origin is not drawn 8 m away";
+  }
+}
+
 TEST(StickView, FindsZUpAndMinusZUpInSkeletonsBuiltSo) {
   // A root that moves along -x with a spine and a head along `up` z, and legs the other way.
   for (const double up : {1.0, -1.0}) {

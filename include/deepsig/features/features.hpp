@@ -2,6 +2,9 @@
 //
 // A segment (frames [first, last] of a clip) becomes one vector per body channel by the paper's
 // three steps:
+//   * the root: the joint of the layout's first translation DOF (CMU's `root`; `Hips` on a
+//     rig with a motionless dummy root above it, such as Bandai-Namco's `joint_Root`), or
+//     joint 0 when the layout has no translation. Joints above it are taken to be at rest.
 //   * spatial relocation: the segment starts at the origin, facing a fixed direction. The
 //     heading of the first frame is the yaw of the root's rest frame, taken from the horizontal
 //     projections of its x and z axes together (so it stays defined when the body lies on its
@@ -23,7 +26,7 @@
 //     skeleton's size; the root's rotation DOFs become the Euler angles of its turned rotation.
 //     Width of channel c: its DOF count (7, 7, 4, 4, 15 for CmuLayout).
 //   * `positions`, beyond the paper: each channel's joints (LayoutSpec joints) from forward
-//     kinematics: the skeleton's root joint as the path relative to the first frame, every
+//     kinematics: the root joint (above) as the path relative to the first frame, every
 //     other joint relative to the root of its own frame; all turned by the first frame's
 //     heading and divided by the skeleton's size, so tall and short actors compare. Width: 3 per
 //     joint (12, 12, 12, 12, 15 for CmuLayout).
@@ -81,8 +84,8 @@ struct FeatureSpec {
 /// Values of channel c's unfolded vector: frames * channel_width.
 [[nodiscard]] std::size_t channel_input_size(const LayoutSpec& layout, const FeatureSpec& spec, std::size_t c);
 
-/// The height of a skeleton's rest pose (every DOF zero): the vertical (y) extent of its joint
-/// positions. Falls back to the largest distance of a joint from the root when the pose is flat,
+/// The height of a skeleton's rest pose (rest_frame in motion/fk.hpp: rotations 0, each joint
+/// at its offset): the vertical (y) extent of its joint positions. Falls back to the largest distance of a joint from the root when the pose is flat,
 /// and to 1 for a skeleton that is a single point. O(joints).
 [[nodiscard]] double skeleton_size(const Skeleton& s);
 
@@ -156,6 +159,7 @@ class FeatureExtractor {
   std::vector<double> scratch_a_, scratch_b_, prev_, pose_;
   std::vector<bool> is_rotation_;
   std::array<double, 3> prev_root_euler_{};
+  std::uint32_t root_ = 0;  // the joint the features are relative to (see the header comment)
 };
 
 DEEPSIG_END_NAMESPACE

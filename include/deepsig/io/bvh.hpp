@@ -27,6 +27,12 @@
 //     joint's `offset` is its OFFSET; its DOFs are its CHANNELS in the order listed
 //     (Xposition -> tx, ..., Zrotation -> rz) with `RotationConvention::matrix_order`, so
 //     `Zrotation Yrotation Xrotation` is M = Rz * Ry * Rx; the ASF axis is identity.
+//   * Position channels give the joint's position on their axes in place of the OFFSET's
+//     (`Joint::absolute_translation`), as MotionBuilder, Blender and three.js read them: a rig
+//     that carries position channels on every joint (MotionBuilder exports such as the
+//     Bandai-Namco set) repeats each OFFSET in its channels, and adding the two would double
+//     every bone. For the usual root with OFFSET 0 0 0 both readings agree. write_bvh writes
+//     an ASF-style translation (added to the offset) as offset + value.
 //   * An `End Site` block becomes an end-site joint named "<parent>_end" with no DOFs and
 //     its OFFSET, so forward kinematics yields the tip positions.
 //   * Skeleton::name() is the root joint's name, format() is SourceFormat::bvh and

@@ -36,15 +36,15 @@
 // real one (the Bandai-Namco rig: `joint_Root` above `Hips`, 6 channels Z-X-Y everywhere):
 //   * a root that never rotates (its rotation channels are zero in every frame; its position
 //     channels may move) and has exactly one child, not an end site, with position channels
-//     (the child that carries the root motion), in a clip of at least one frame, is dropped: the child
-//     becomes the root with offset offset_R + offset_C and translation t_R + t_C per axis, so
+//     (the child that carries the root motion), in a clip of at least one frame, is dropped:
+//     the child becomes the root with offset offset_R + offset_C and, per axis, the sum of the two
+//     joints' local positions (motion/fk.hpp local_position) in its position channels, so
 //     every joint keeps its world transform (checked with forward kinematics in the tests);
 //   * a position channel of a non-root joint that is constant over the clip moves into the
-//     joint's offset. deepsig's joint model adds position channels to OFFSET (skeleton.hpp),
-//     so the new offset is OFFSET + value: a file whose constant channels repeat the OFFSET
-//     (as the Bandai-Namco files do) gets offsets of twice the OFFSET, exactly where deepsig's
-//     forward kinematics of the file puts those joints. "Constant" means every frame's value
-//     is within kConstantChannelTolerance * max(1, |OFFSET| + |frame-1 position|) of frame 1's
+//     joint's offset. A BVH position channel replaces its axis of the OFFSET (skeleton.hpp),
+//     so the new offset on that axis is the channel's value: a file whose constant channels
+//     repeat the OFFSET (as the Bandai-Namco files do) keeps its OFFSETs. "Constant" means
+//     every frame's value is within kConstantChannelTolerance * max(1, |OFFSET| + |frame-1 position|) of frame 1's
 //     (1e-9 relative: the Bandai-Namco channels vary by at most 1e-11 cm); the value folded is
 //     the middle of its range, so positions move by at most half that tolerance per joint.
 //     A channel that varies more is an error naming the joint and the channel.
@@ -58,6 +58,7 @@
 #include "deepsig/config.hpp"
 #include "deepsig/error.hpp"
 #include "deepsig/math/vec.hpp"
+#include "deepsig/motion/fk.hpp"
 #include "deepsig/motion/motion.hpp"
 #include "deepsig/motion/skeleton.hpp"
 

@@ -3,13 +3,15 @@
 // The joint model is the one documented in motion/skeleton.hpp, shared by ASF and BVH: the
 // local transform of joint j is
 //
-//     T(offset_j + translation_j) * C_j * M_j * C_j^T
+//     T(p_j) * C_j * M_j * C_j^T
 //
-// where translation_j comes from the joint's tx/ty/tz DOFs (0 for the ones it lacks), C_j is
-// the ASF `axis` rotation (identity for BVH) and M_j the product of its rotation DOFs in
-// `Joint::rotation_order`. Chaining from the root gives, for the parent p of j,
+// where p_j is the joint's local position (`local_position`: offset_j + translation_j for ASF
+// joints, whose tx/ty/tz DOFs add to the offset; for BVH joints each position channel
+// replaces that axis of the OFFSET), C_j is the ASF `axis` rotation (identity for BVH) and
+// M_j the product of its rotation DOFs in `Joint::rotation_order`. Chaining from the root
+// gives, for the parent p of j,
 //
-//     position_j = position_p + rotation_p * (offset_j + translation_j)
+//     position_j = position_p + rotation_p * p_j
 //     rotation_j = rotation_p * C_j * M_j * C_j^T
 //
 // so `JointTransform::rotation` maps directions of the rest pose (the world-aligned frame in
@@ -45,6 +47,16 @@ inline Mat3 local_rotation(const Joint& j, std::span<const double> frame) noexce
 
 /// The translation of joint `j` from its tx/ty/tz DOFs for one frame (zero if it has none).
 inline Vec3 local_translation(const Joint& j, std::span<const double> frame) noexcept;
+
+/// Where joint `j` sits in its parent's rest frame for one frame: offset + translation, or,
+/// for a joint with `absolute_translation`, the offset with each axis it has a position DOF
+/// for replaced by that DOF's value. Does not allocate.
+inline Vec3 local_position(const Joint& j, std::span<const double> frame) noexcept;
+
+/// The rest pose of `s` as a frame: every rotation 0, every ASF translation 0 and every
+/// absolute (BVH) position DOF equal to its axis of the joint's offset, so forward kinematics
+/// of it places each joint at its offset. Allocates s.dof_count() values.
+[[nodiscard]] inline std::vector<double> rest_frame(const Skeleton& s);
 
 /// World transforms of every joint (end sites included) for one frame, written to `out` in
 /// joint order. Preconditions (DEEPSIG_ASSERT): frame.size() == s.dof_count() and
@@ -84,6 +96,27 @@ inline Vec3 local_translation(const Joint& j, std::span<const double> frame) noe
   return t;
 }
 
+inline Vec3 local_position(const Joint& j, std::span<const double> frame) noexcept {
+  DEEPSIG_ASSERT(j.first_dof + j.dof_count <= frame.size());
+  if (!j.absolute_translation) return j.offset + local_translation(j, frame);
+  Vec3 p = j.offset;
+  for (std::uint8_t k = 0; k < j.dof_count; ++k) {
+    const DofKind kind = j.dofs[k];
+    if (!is_rotation(kind)) p[static_cast<int>(dof_axis(kind))] = frame[j.first_dof + k];
+  }
+  return p;
+}
+
+inline std::vector<double> rest_frame(const Skeleton& s) {
+  std::vector<double> frame(s.dof_count(), 0.0);
+  for (const Joint& j : s.joints()) {
+    if (!j.absolute_translation) continue;
+    for (std::uint8_t k = 0; k < j.dof_count; ++k)
+      if (!is_rotation(j.dofs[k])) frame[j.first_dof + k] = j.offset[static_cast<int>(dof_axis(j.dofs[k]))];
+  }
+  return frame;
+}
+
 inline void forward_kinematics(const Skeleton& s, std::span<const double> frame,
                                std::span<JointTransform> out) noexcept {
   DEEPSIG_ASSERT(frame.size() == s.dof_count());
@@ -91,7 +124,7 @@ inline void forward_kinematics(const Skeleton& s, std::span<const double> frame,
   const std::span<const Joint> joints = s.joints();
   for (std::size_t i = 0; i < joints.size(); ++i) {
     const Joint& j = joints[i];
-    const Vec3 local_pos = j.offset + local_translation(j, frame);
+    const Vec3 local_pos = local_position(j, frame);
     const Mat3 local_rot = local_rotation(j, frame);
     if (j.parent < 0) {
       out[i].position = local_pos;

@@ -8,9 +8,15 @@
 //     expressed in the parent's frame before the parent's motion rotation is applied (BVH
 //     OFFSET; for ASF the parent bone's direction * length).
 //   * The local transform of joint j for one frame is
-//         T(offset + translation) * C * M * C^T
+//         T(p) * C * M * C^T
 //     where C is the ASF `axis` rotation (identity for BVH) and M the product of the joint's
 //     rotation DOFs in `rotation_order` (see Joint). World transforms chain from the root.
+//   * The local position p depends on `Joint::absolute_translation`. ASF joints (false) add
+//     their tx/ty/tz values to the offset: p = offset + translation. BVH joints (true) take
+//     the value of each position channel they have in place of that axis of OFFSET, as
+//     MotionBuilder, Blender and three.js read BVH: a rig that lists position channels on
+//     every joint repeats the OFFSET in them, and adding would double every bone. The rest
+//     pose of such a joint is its OFFSET (`rest_frame` in motion/fk.hpp).
 //   * ASF leaf bones and BVH `End Site`s become joints with `end_site == true` and no DOFs,
 //     so forward kinematics also yields the tip positions.
 //
@@ -77,6 +83,9 @@ struct RawJoint {
   std::vector<DofLimits> limits;   ///< empty, or one per DOF
   RotationConvention convention = RotationConvention::first_applied_first;
   bool end_site = false;
+  /// Position DOFs replace the offset on their axes (BVH) instead of adding to it (ASF); see
+  /// the header comment.
+  bool absolute_translation = false;
   /// The bone from this joint to its end (ASF direction and length). Parsers of formats
   /// without it (BVH) leave length at 0; the builder fills it in from the first child.
   Vec3 direction;
@@ -115,6 +124,8 @@ struct Joint {
   std::array<std::uint8_t, 3> rotation_order{};
   std::uint8_t rotation_count = 0;
   RotationConvention convention = RotationConvention::first_applied_first;
+  /// Position DOFs replace the offset on their axes (BVH) instead of adding to it (ASF).
+  bool absolute_translation = false;
   Vec3 direction;  ///< unit bone direction (rest frame); zero for a zero-length bone
   double length = 0.0;
 
@@ -245,6 +256,7 @@ inline Skeleton build_skeleton(const RawSkeleton& raw) {
     j.first_dof = dof;
     j.dof_count = static_cast<std::uint8_t>(r.dofs.size());
     j.convention = r.convention;
+    j.absolute_translation = r.absolute_translation;
     std::array<bool, 6> seen{};
     std::uint8_t rot[3] = {0, 0, 0};
     std::uint8_t nrot = 0;

@@ -172,6 +172,31 @@ inline Vec3 stick_unit(int axis, double sign) {
   return v;
 }
 
+// Joints above the first joint with a translation DOF that is not zero in the drawn frames (a
+// dummy root such as Bandai-Namco's all-zero joint_Root on the floor, above Hips) are drawn at
+// that joint: a bone from the floor to the pelvis is not part of the body, and it would
+// stretch as the actor walks away from the room's origin. A root that translates (CMU) is
+// that joint itself, and nothing changes.
+inline void stick_collapse_dummy_root(const Skeleton& s, const Motion& m, FrameRange range, std::vector<Vec3>& pos) {
+  const std::size_t n = s.joint_count();
+  std::size_t mover = n;
+  for (std::size_t j = 0; j < n && mover == n; ++j) {
+    const Joint& jt = s.joint(j);
+    for (std::uint8_t d = 0; d < jt.dof_count && mover == n; ++d) {
+      if (is_rotation(jt.dofs[d])) continue;
+      for (std::uint32_t f = range.first; f <= range.last && mover == n; ++f)
+        if (m(f, jt.first_dof + d) != 0.0) mover = j;
+    }
+  }
+  if (mover == 0 || mover == n) return;
+  for (std::size_t f = 0; f * n < pos.size(); ++f) {
+    Vec3* p = pos.data() + f * n;
+    for (std::int32_t a = s.joint(mover).parent; a >= 0; a = s.joint(static_cast<std::size_t>(a)).parent) {
+      p[static_cast<std::size_t>(a)] = p[mover];
+    }
+  }
+}
+
 inline void stick_check(const StickClip& clip) {
   if (clip.skeleton == nullptr || clip.motion == nullptr)
     throw std::invalid_argument("stick figures: clip '" + clip.caption + "' has no skeleton or no motion");
@@ -233,9 +258,8 @@ inline SideView choose_side_view(const Skeleton& s, std::span<const Vec3> positi
   if (dot(travel, across) < 0.0) across = across * -1.0;
   v.across = across;
 
-  // Height from the rest pose (all DOFs 0), ground from the data.
-  const std::vector<double> zeros(s.dof_count(), 0.0);
-  const std::vector<JointTransform> rest = forward_kinematics(s, zeros);
+  // Height from the rest pose (rest_frame: each joint at its offset), ground from the data.
+  const std::vector<JointTransform> rest = forward_kinematics(s, rest_frame(s));
   double lo = dot(rest[0].position, v.up), hi = lo;
   for (const JointTransform& t : rest) lo = (std::min)(lo, dot(t.position, v.up)), hi = (std::max)(hi, dot(t.position, v.up));
   v.height = hi - lo;
@@ -284,7 +308,8 @@ namespace detail {
 inline StickTrack stick_track_in_view(const StickClip& clip, std::span<const std::uint32_t> frames, const SideView* view) {
   detail::stick_check(clip);
   const Skeleton& s = *clip.skeleton;
-  const std::vector<Vec3> pos = range_positions(s, *clip.motion, clip.range);
+  std::vector<Vec3> pos = range_positions(s, *clip.motion, clip.range);
+  stick_collapse_dummy_root(s, *clip.motion, clip.range, pos);
   StickTrack t;
   t.joints = s.joint_count();
   t.bones = skeleton_bones(s);

@@ -23,8 +23,7 @@ inline std::size_t channel_input_size(const LayoutSpec& layout, const FeatureSpe
 
 inline double skeleton_size(const Skeleton& s) {
   if (s.joint_count() == 0) return 1.0;
-  const std::vector<double> zero(s.dof_count(), 0.0);
-  const std::vector<JointTransform> t = forward_kinematics(s, zero);
+  const std::vector<JointTransform> t = forward_kinematics(s, rest_frame(s));
   double lo = t[0].position.y, hi = lo, reach = 0.0;
   for (const JointTransform& j : t) {
     lo = (std::min)(lo, j.position.y);
@@ -104,6 +103,13 @@ inline FeatureExtractor::FeatureExtractor(const LayoutSpec& layout, const Featur
   is_rotation_.resize(skeleton.dof_count());
   for (std::size_t d = 0; d < skeleton.dof_count(); ++d) is_rotation_[d] = is_rotation(skeleton.dof_kind(d));
   fk_.resize(skeleton.joint_count());
+  // The root the features are relative to: the joint of the layout's first translation DOF
+  // (the CMU root; Hips below a dummy root such as Bandai-Namco's joint_Root), else joint 0.
+  std::size_t root_dof = skeleton.dof_count();
+  for (std::size_t c = 0; c < bound_.channel_count(); ++c)
+    for (const std::uint32_t d : bound_.channel_dofs(c))
+      if (!is_rotation_[d] && d < root_dof) root_dof = d;
+  root_ = root_dof < skeleton.dof_count() ? static_cast<std::uint32_t>(skeleton.dof_joint(root_dof)) : 0u;
 }
 
 inline std::vector<std::size_t> FeatureExtractor::input_sizes() const {
@@ -125,7 +131,7 @@ inline void FeatureExtractor::raw_frame(const Motion& m, std::size_t f, const Ma
   const double inv = 1.0 / size_;
   // Angles: the root's translation relative to the origin, turned; its rotation turned and
   // re-expressed as a continuous Euler triple in the root's own DOF order.
-  const Joint& root = skeleton_->joint(0);
+  const Joint& root = skeleton_->joint(root_);
   const Vec3 t = turn * (local_translation(root, frame) - origin) * inv;
   std::array<double, 6> root_values{};
   for (std::uint8_t k = 0; k < root.dof_count; ++k) root_values[k] = frame[root.first_dof + k];
@@ -141,7 +147,7 @@ inline void FeatureExtractor::raw_frame(const Motion& m, std::size_t f, const Ma
     for (const std::uint32_t d : bound_.channel_dofs(c)) {
       double v = 0.0;
       const DofKind kind = skeleton_->dof_kind(d);
-      if (skeleton_->dof_joint(d) == 0) {
+      if (skeleton_->dof_joint(d) == root_) {
         v = root_values[d - root.first_dof];
       } else if (is_rotation(kind)) {
         v = detail::unwrap_degrees(frame[d], prev_[p]);
@@ -175,12 +181,12 @@ inline void FeatureExtractor::extract(const Motion& m, FrameRange range, std::sp
   }
   // Relocation from the first frame: its heading and root position.
   const std::span<const double> first = m.frame(range.first);
-  const Joint& root = skeleton_->joint(0);
+  const Joint& root = skeleton_->joint(root_);
   const Mat3 turn = rotation(Axis::y, -detail::heading_degrees(local_rotation(root, first)));
   Vec3 origin;
   if (spec_.kind == FeatureKind::positions) {
     forward_kinematics(*skeleton_, first, std::span<JointTransform>(fk_));
-    origin = fk_[0].position;
+    origin = fk_[root_].position;
   } else {
     origin = local_translation(root, first);
     // Continuity starts from the first frame's own values.
@@ -224,12 +230,12 @@ inline void FeatureExtractor::extract(const Motion& m, FrameRange range, std::sp
         pose_[d] = fa[d] + frac * delta;
       }
       forward_kinematics(*skeleton_, pose_, std::span<JointTransform>(fk_));
-      const Vec3 pelvis = fk_[0].position;
+      const Vec3 pelvis = fk_[root_].position;
       const double inv = 1.0 / size_;
       for (std::size_t c = 0; c < widths_.size(); ++c) {
         float* dst = out[c].data() + k * widths_[c];
         for (const std::uint32_t j : bound_.channel_joints(c)) {
-          const Vec3 v = turn * (j == 0 ? pelvis - origin : fk_[j].position - pelvis) * inv;
+          const Vec3 v = turn * (j == root_ ? pelvis - origin : fk_[j].position - pelvis) * inv;
           *dst++ = static_cast<float>(v.x);
           *dst++ = static_cast<float>(v.y);
           *dst++ = static_cast<float>(v.z);

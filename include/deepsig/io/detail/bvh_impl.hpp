@@ -229,6 +229,7 @@ inline void bvh_parse_hierarchy(TextCursor& cur, RawSkeleton& raw) {
     j.parent = stack.empty() ? -1 : stack.back().joint;
     j.convention = RotationConvention::matrix_order;
     j.end_site = end_site;
+    j.absolute_translation = true;  // position channels replace OFFSET (skeleton.hpp)
     bool brace = false;
     std::string what;
     if (end_site) {
@@ -599,6 +600,10 @@ inline std::string write_bvh(const Skeleton& skeleton, const Motion& motion) {
   auto indent = [&](std::size_t depth) { out.append((std::min)(depth, std::size_t{32}), '\t'); };
   std::vector<std::uint32_t> column;  // frame columns in written order
   column.reserve(skeleton.dof_count());
+  // What each written column adds to its DOF's value: a BVH position channel replaces OFFSET,
+  // so an ASF-style translation (added to the offset) is written as offset + value.
+  std::vector<double> shift;
+  shift.reserve(skeleton.dof_count());
 
   out += "HIERARCHY\n";
   struct Frame {
@@ -635,6 +640,8 @@ inline std::string write_bvh(const Skeleton& skeleton, const Motion& motion) {
         out += ' ';
         out += detail::kBvhChannelNames[static_cast<std::size_t>(j.dofs[k])];
         column.push_back(j.first_dof + k);
+        shift.push_back(j.absolute_translation || is_rotation(j.dofs[k]) ? 0.0
+                                                                         : j.offset[static_cast<int>(dof_axis(j.dofs[k]))]);
       }
       out += '\n';
     }
@@ -667,7 +674,7 @@ inline std::string write_bvh(const Skeleton& skeleton, const Motion& motion) {
     char* p = line.data();
     char* const line_end = line.data() + line.size();
     for (std::size_t c = 0; c < dofs; ++c) {
-      const double v = row[column[c]];
+      const double v = shift[c] == 0.0 ? row[column[c]] : row[column[c]] + shift[c];
       if (!std::isfinite(v)) {
         throw error("write_bvh: frame " + std::to_string(f + 1) + ", DOF " + skeleton.dof_label(column[c]) +
                     " is not finite");

@@ -16,6 +16,7 @@
 #include "deepsig/config.hpp"
 #include "deepsig/error.hpp"
 #include "deepsig/math/vec.hpp"
+#include "deepsig/motion/fk.hpp"
 #include "deepsig/motion/motion.hpp"
 #include "deepsig/motion/skeleton.hpp"
 
@@ -73,18 +74,16 @@ inline Clip simplify_bvh_rig(const Skeleton& bvh, const Motion& m, RigSimplifica
   raw.length_unit = bvh.length_unit();
   raw.mass_unit = bvh.mass_unit();
   raw.joints.reserve(n - first);
-  // For each DOF of the result, the DOFs of `bvh` whose values it sums (two for a translation
-  // of the new root that both the dropped root and its child carry, else one).
-  std::vector<std::array<std::size_t, 2>> columns;
-  std::vector<std::uint8_t> column_count;
+  // For each DOF of the result, the DOF of `bvh` it takes its value from; kMerged marks a
+  // translation of the new root, whose value is the dropped root's and its child's local
+  // positions summed on that axis (computed per frame below).
+  constexpr std::size_t kMerged = std::numeric_limits<std::size_t>::max();
+  std::vector<std::size_t> columns;
   columns.reserve(bvh.dof_count());
-  column_count.reserve(bvh.dof_count());
-  auto add_dof = [&](RawJoint& r, DofKind kind, const DofLimits& lim, bool limits, std::array<std::size_t, 2> c,
-                     std::uint8_t count) {
+  auto add_dof = [&](RawJoint& r, DofKind kind, const DofLimits& lim, bool limits, std::size_t column) {
     r.dofs.push_back(kind);
     if (limits) r.limits.push_back(lim);
-    columns.push_back(c);
-    column_count.push_back(count);
+    columns.push_back(column);
   };
 
   for (std::size_t k = first; k < n; ++k) {
@@ -96,6 +95,7 @@ inline Clip simplify_bvh_rig(const Skeleton& bvh, const Motion& m, RigSimplifica
     r.axis_degrees = j.axis_degrees;
     r.axis_order = j.axis_order;
     r.convention = j.convention;
+    r.absolute_translation = j.absolute_translation;
     r.end_site = j.end_site;
     if (bvh.format() == SourceFormat::asf) {
       r.direction = j.direction;
@@ -109,34 +109,40 @@ inline Clip simplify_bvh_rig(const Skeleton& bvh, const Motion& m, RigSimplifica
     if (k == first) {
       if (drop) {
         // The dropped root R never rotates, so the world position of this joint C is
-        // offset_R + t_R + offset_C + t_C, and its rotation is C's own.
+        // p_R + p_C (their local positions, motion/fk.hpp), and its rotation is C's own. The
+        // new root takes C's DOFs, and first a translation for each axis on which only R
+        // moves; its position DOFs carry p_R + p_C, replacing the offset on their axes, and
+        // its offset is the rest pose's p_R + p_C.
         const Joint& root = bvh.joint(0);
-        r.offset = root.offset + j.offset;
-        std::array<std::size_t, 3> root_t{};  // 1 + DOF index of R's translation per axis, 0 if none
+        const std::vector<double> rest = rest_frame(bvh);
+        r.offset = local_position(root, rest) + local_position(j, rest);
+        r.absolute_translation = true;
+        std::array<bool, 3> root_moves{};
         for (std::uint8_t d = 0; d < root.dof_count; ++d) {
           if (is_rotation(root.dofs[d])) continue;
           bool moves = false;
-          for (std::size_t f = 0; f < m.frames() && !moves; ++f) moves = m(f, root.first_dof + d) != 0.0;
-          if (moves) root_t[static_cast<std::size_t>(dof_axis(root.dofs[d]))] = root.first_dof + d + 1u;
+          const std::size_t col = root.first_dof + d;
+          for (std::size_t f = 1; f < m.frames() && !moves; ++f) moves = m(f, col) != m(0, col);
+          root_moves[static_cast<std::size_t>(dof_axis(root.dofs[d]))] = moves;
         }
         std::array<bool, 3> child_t{};
         for (std::uint8_t d = 0; d < j.dof_count; ++d)
           if (!is_rotation(j.dofs[d])) child_t[static_cast<std::size_t>(dof_axis(j.dofs[d]))] = true;
-        // Axes on which only R moves become translations of the new root, first.
         for (std::size_t a = 0; a < 3; ++a) {
-          if (root_t[a] != 0 && !child_t[a]) {
-            add_dof(r, static_cast<DofKind>(a), DofLimits{}, limits, {root_t[a] - 1, 0}, 1);
-          }
+          if (root_moves[a] && !child_t[a]) add_dof(r, static_cast<DofKind>(a), DofLimits{}, limits, kMerged);
         }
         for (std::uint8_t d = 0; d < j.dof_count; ++d) {
-          const std::size_t a = static_cast<std::size_t>(dof_axis(j.dofs[d]));
-          const bool sum = !is_rotation(j.dofs[d]) && root_t[a] != 0;
-          add_dof(r, j.dofs[d], j.limits[d], limits, {j.first_dof + d, sum ? root_t[a] - 1 : 0},
-                  sum ? std::uint8_t{2} : std::uint8_t{1});
+          add_dof(r, j.dofs[d], j.limits[d], limits, is_rotation(j.dofs[d]) ? j.first_dof + d : kMerged);
+        }
+        // An axis the new root has no DOF for keeps p_R + p_C of frame 1 (it is constant).
+        if (m.frames() > 0) {
+          const Vec3 p = local_position(root, m.frame(0)) + local_position(j, m.frame(0));
+          for (std::size_t a = 0; a < 3; ++a)
+            if (!child_t[a] && !root_moves[a]) r.offset[static_cast<int>(a)] = p[static_cast<int>(a)];
         }
         rep.dropped_root = root.name;
       } else {
-        for (std::uint8_t d = 0; d < j.dof_count; ++d) add_dof(r, j.dofs[d], j.limits[d], limits, {j.first_dof + d, 0}, 1);
+        for (std::uint8_t d = 0; d < j.dof_count; ++d) add_dof(r, j.dofs[d], j.limits[d], limits, j.first_dof + d);
       }
       raw.joints.push_back(std::move(r));
       continue;
@@ -155,7 +161,7 @@ inline Clip simplify_bvh_rig(const Skeleton& bvh, const Motion& m, RigSimplifica
     for (std::uint8_t d = 0; d < j.dof_count; ++d) {
       const std::size_t col = j.first_dof + d;
       if (is_rotation(j.dofs[d])) {
-        add_dof(r, j.dofs[d], j.limits[d], limits, {col, 0}, 1);
+        add_dof(r, j.dofs[d], j.limits[d], limits, col);
         continue;
       }
       double lo = 0.0, hi = 0.0;
@@ -180,9 +186,11 @@ inline Clip simplify_bvh_rig(const Skeleton& bvh, const Motion& m, RigSimplifica
                                    "), and ASF allows moving positions only on the root",
                                conversion_error::Side::source, k, conversion_error::Part::channels);
       }
+      // A BVH position channel replaces its axis of the OFFSET; an ASF-style one adds to it.
       const double value = 0.5 * (lo + hi);
-      r.offset[static_cast<int>(dof_axis(j.dofs[d]))] += value;
-      if (!std::isfinite(r.offset[static_cast<int>(dof_axis(j.dofs[d]))])) {
+      double& axis = r.offset[static_cast<int>(dof_axis(j.dofs[d]))];
+      axis = j.absolute_translation ? value : axis + value;
+      if (!std::isfinite(axis)) {
         throw conversion_error("joint '" + j.name + "' of skeleton '" + bvh.name() + "': its offset plus its constant " +
                                    detail::bvh_channel_name(j.dofs[d]) + " overflows",
                                conversion_error::Side::source, k, conversion_error::Part::channels);
@@ -200,11 +208,15 @@ inline Clip simplify_bvh_rig(const Skeleton& bvh, const Motion& m, RigSimplifica
   }
   DEEPSIG_ASSERT(out.skeleton.dof_count() == columns.size());
   out.motion = Motion(m.frames(), columns.size(), m.frame_time());
+  const Joint& new_root = out.skeleton.joint(0);
   for (std::size_t f = 0; f < m.frames(); ++f) {
     const std::span<const double> src = m.frame(f);
     const std::span<double> dst = out.motion.frame(f);
+    Vec3 merged;
+    if (drop) merged = local_position(bvh.joint(0), src) + local_position(bvh.joint(1), src);
     for (std::size_t d = 0; d < columns.size(); ++d) {
-      dst[d] = column_count[d] == 2 ? src[columns[d][0]] + src[columns[d][1]] : src[columns[d][0]];
+      dst[d] = columns[d] != kMerged ? src[columns[d]]
+                                     : merged[static_cast<int>(dof_axis(new_root.dofs[d - new_root.first_dof]))];
     }
   }
   if (drop) {

@@ -127,6 +127,7 @@ inline Clip asf_to_bvh(const Skeleton& asf, const Motion& m) {
     r.offset = j.offset;
     r.end_site = j.end_site;
     r.convention = RotationConvention::matrix_order;
+    r.absolute_translation = true;  // as parse_bvh reads it back
     r.direction = j.direction;
     r.length = j.length;
     if (!j.end_site) {
@@ -149,7 +150,8 @@ inline Clip asf_to_bvh(const Skeleton& asf, const Motion& m) {
       if (j.end_site) continue;
       std::size_t d = out.skeleton.joint(i).first_dof;
       if (positions[i]) {
-        const Vec3 t = local_translation(j, src);
+        // BVH position channels replace the offset, so they carry offset + translation.
+        const Vec3 t = local_position(j, src);
         dst[d++] = t.x;
         dst[d++] = t.y;
         dst[d++] = t.z;
@@ -221,6 +223,12 @@ inline Clip bvh_to_asf_plain(const Skeleton& bvh, const Motion& m) {
     if (j.parent < 0) {
       r.name = j.name;
       r.offset = j.offset;  // the ASF root `position`
+      // ASF adds the root's translations to `position`; where a BVH position channel
+      // replaces the OFFSET, the ASF position on that axis is 0 and the value carries it all.
+      if (j.absolute_translation) {
+        for (std::uint8_t d = 0; d < j.dof_count; ++d)
+          if (!is_rotation(j.dofs[d])) r.offset[static_cast<int>(dof_axis(j.dofs[d]))] = 0.0;
+      }
     } else {
       const auto p = static_cast<std::size_t>(j.parent);
       const RawJoint& parent = raw.joints[static_cast<std::size_t>(new_index[p])];
@@ -435,7 +443,7 @@ inline Motion transfer_motion(const Skeleton& from, const Motion& m, const Skele
       Vec3 placed;
       Mat3 rotated;
       if (direct[i]) {
-        placed = s.offset + local_translation(s, src);
+        placed = local_position(s, src);
         rotated = local_rotation(s, src);
       } else if (anchor[i] == kNone) {
         placed = world[source[i]].position - between[i];
@@ -446,8 +454,9 @@ inline Motion transfer_motion(const Skeleton& from, const Motion& m, const Skele
         placed = inverse * (world[source[i]].position - a.position) - between[i];
         rotated = inverse * world[source[i]].rotation;
       }
-      // Translation: offset + translation is the same in both skeletons.
-      const Vec3 pos = placed - t.offset;
+      // Translation: the local position is the same in both skeletons (an absolute position
+      // DOF is the position itself, an ASF one what it adds to the offset).
+      const Vec3 pos = t.absolute_translation ? placed : placed - t.offset;
       if (!detail::finite3(pos)) {
         throw conversion_error("frame " + std::to_string(f + 1) + ": the position of joint '" + s.name +
                                    "' of skeleton '" + from.name() + "' overflows in skeleton '" + to.name() + "'",
