@@ -4,7 +4,7 @@
 # for the tests and benchmarks, Eigen only for the GEMM comparison benchmark, clang and its
 # runtime for the libFuzzer targets, chromium for the results page's browser test.
 set -euo pipefail
-want=(cmake g++ make libgtest-dev libbenchmark-dev libeigen3-dev chromium)
+want=(cmake g++ make libgtest-dev libbenchmark-dev libeigen3-dev chromium libfaiss-dev python3-numpy)
 if [ "${1:-}" = "--fuzz" ]; then want+=(clang libclang-rt-dev); fi
 missing=()
 for p in "${want[@]}"; do

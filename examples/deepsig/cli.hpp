@@ -150,5 +150,8 @@ int cmd_joints(const Args& a);
 int cmd_layout(const Args& a);
 int cmd_info(const Args& a);
 int cmd_convert(const Args& a);
+/// `deepsig export` and `deepsig import` (export_cmd.cpp): FAISS IndexBinaryFlat and NumPy files.
+int cmd_export(const Args& a);
+int cmd_import(const Args& a);
 
 }  // namespace cli

@@ -84,25 +84,49 @@ void info_model(const std::string& file, bool json, bool& first) {
   first = false;
 }
 
-void info_database(const std::string& file, bool json, bool& first) {
-  const deepsig::MotionDatabase db = deepsig::load_database(file);
+// The format version of a database file (bytes 8..11, little-endian; 0 if unreadable).
+unsigned database_version_of(const fs::path& p) {
+  std::FILE* f = std::fopen(p.string().c_str(), "rb");
+  if (f == nullptr) return 0;
+  unsigned char buf[12];
+  const std::size_t n = std::fread(buf, 1, 12, f);
+  std::fclose(f);
+  if (n != 12) return 0;
+  return static_cast<unsigned>(buf[8]) | static_cast<unsigned>(buf[9]) << 8 | static_cast<unsigned>(buf[10]) << 16 |
+         static_cast<unsigned>(buf[11]) << 24;
+}
+
+// Describes a database. It is opened mapped (map_database: only the header and clip table are
+// read, so this is fast for any size, and the checksum is not verified); with --verify it is
+// first read and checked completely, checksum included (verify_database), and "OK" is printed;
+// a failed check throws format_error (exit status 2).
+void info_database(const std::string& file, bool json, bool verify, bool& first) {
+  if (verify) deepsig::verify_database(file);
+  const deepsig::MotionDatabase db = deepsig::map_database(file);
+  const unsigned version = database_version_of(file);
   const auto& mi = db.model_info();
   if (json) {
-    std::printf("%s\n  {\"file\": %s, \"format\": \"database\", \"version\": 1, \"segments\": %zu, \"clips\": %zu, "
+    std::printf("%s\n  {\"file\": %s, \"format\": \"database\", \"version\": %u, \"segments\": %zu, \"clips\": %zu, "
                 "\"bits\": %zu, \"channels\": [",
-                first ? "" : ",", json_string(file).c_str(), db.size(), db.clip_count(),
+                first ? "" : ",", json_string(file).c_str(), version, db.size(), db.clip_count(),
                 db.channels() * db.bits_per_channel());
     for (std::size_t c = 0; c < db.channels(); ++c) {
       std::printf("%s%s", c ? ", " : "", json_string(db.channel_names()[c]).c_str());
     }
-    std::printf("], \"layout\": %s, \"features\": %s, \"model_fingerprint\": \"%s\", \"memory_bytes\": %zu}",
+    std::printf("], \"layout\": %s, \"features\": %s, \"model_fingerprint\": \"%s\", \"memory_bytes\": %zu, "
+                "\"mapped_bytes\": %zu",
                 json_string(mi.layout).c_str(), json_string(mi.features).c_str(), hex32(mi.model_checksum).c_str(),
-                db.memory_bytes());
+                db.memory_bytes(), db.mapped_bytes());
+    if (verify) std::printf(", \"verified\": true");
+    std::printf("}");
   } else {
-    std::printf("%s: deepsig database (format 1), %zu segments in %zu clips, %zu x %zu-bit signatures; model: layout "
-                "%s, features %s, fingerprint %s; %zu bytes in memory\n",
-                file.c_str(), db.size(), db.clip_count(), db.channels(), db.bits_per_channel(), mi.layout.c_str(),
-                mi.features.c_str(), hex32(mi.model_checksum).c_str(), db.memory_bytes());
+    if (verify) std::printf("%s: OK (checksum and contents verified)\n", file.c_str());
+    std::printf("%s: deepsig database (format %u), %zu segments in %zu clips, %zu x %zu-bit signatures; model: layout "
+                "%s, features %s, fingerprint %s; %zu bytes in memory",
+                file.c_str(), version, db.size(), db.clip_count(), db.channels(), db.bits_per_channel(),
+                mi.layout.c_str(), mi.features.c_str(), hex32(mi.model_checksum).c_str(), db.memory_bytes());
+    if (db.is_mapped()) std::printf(", %zu bytes mapped", db.mapped_bytes());
+    std::printf("\n");
   }
   first = false;
 }
@@ -112,6 +136,7 @@ void info_database(const std::string& file, bool json, bool& first) {
 int cmd_info(const Args& a) {
   if (a.positional.empty()) throw usage_error("info needs at least one FILE");
   const bool json = a.flag("json");
+  const bool verify = a.flag("verify");  // databases: check the whole file, checksum included
   const double fps = fps_option(a);
   const std::optional<fs::path> asf = asf_option(a);
   int status = 0;
@@ -145,7 +170,7 @@ int cmd_info(const Args& a) {
         continue;
       }
       if (magic == deepsig::kDatabaseMagic) {
-        info_database(file, json, first);
+        info_database(file, json, verify, first);
         continue;
       }
       const Loaded l = load_clip(file, asf, fps, cache);

@@ -15,6 +15,8 @@
 //   deepsig eval correlation --model MODEL DATA... [--count 2000] [--json]
 //   deepsig info [--json] [--asf FILE] [--fps N] FILE...
 //   deepsig convert [--asf FILE] [--fps N] [--force] [--onto RIG.bvh] IN OUT
+//   deepsig export [--faiss OUT.index] [--npy PREFIX] DB
+//   deepsig import (--faiss IN.index | --npy PREFIX) -o DB [--like DB | --shape CxB] [--fps N]
 //
 // convert to .amc writes OUT.amc and its skeleton OUT.asf, both or neither; an existing
 // OUT.asf that holds another skeleton (other AMC files in that folder may use it) is replaced
@@ -59,6 +61,9 @@ constexpr const char* kUsage =
     "       deepsig info --joints [--json] [--asf FILE] FILE...\n"
     "       deepsig layout FILE [-o RIG.layout] [--name NAME] [--cpp] [--asf FILE]\n"
     "       deepsig convert [--asf FILE] [--fps N] [--force] [--onto RIG.bvh] IN OUT\n"
+    "       deepsig export [--faiss OUT.index] [--npy PREFIX] DB.dsdb\n"
+    "       deepsig import (--faiss IN.index | --npy PREFIX) -o OUT.dsdb [--like DB.dsdb | --shape CxB]\n"
+    "                     [--fps N]\n"
     "\n"
     "DATA are .amc/.bvh files or folders (searched recursively); an AMC finds its ASF beside it\n"
     "or in a sibling asf/ folder (--asf overrides); AMC is read at 120 fps unless --fps says\n"
@@ -73,7 +78,12 @@ constexpr const char* kUsage =
     "info also describes model (.dsm) and database (.dsdb) files. convert to .amc also writes\n"
     "OUT.asf (both files or neither); it replaces an OUT.asf holding another skeleton only with\n"
     "--force. convert --onto RIG.bvh puts the motion on that BVH rig (its joints, matched by\n"
-    "name, and channels), for example back onto the rig an AMC was converted from.\n";
+    "name, and channels), for example back onto the rig an AMC was converted from.\n"
+    "export writes a database's signatures as a FAISS IndexBinaryFlat file (--faiss) and/or as\n"
+    "NumPy arrays PREFIX.codes.npy (uint8, one row of ceil(bits/8) bytes per segment) and\n"
+    "PREFIX.ids.npy (int64 segment ids) (--npy). import reads such codes back: --like DB takes\n"
+    "the clips, frames, channels and model from DB (same segment count and code size), without\n"
+    "it the database has one synthetic clip of one frame per code (channels c0, c1, ...).\n";
 
 }  // namespace
 
@@ -90,7 +100,7 @@ int main(int argc, char** argv) {
   try {
     cli::Args a;
     if (command == "info") {
-      a = cli::parse_args(argc, argv, 2, {"asf", "fps"}, {"json", "joints"});
+      a = cli::parse_args(argc, argv, 2, {"asf", "fps"}, {"json", "joints", "verify"});
       a.command = "info";
       return a.flag("joints") ? cli::cmd_joints(a) : cli::cmd_info(a);
     }
@@ -135,6 +145,14 @@ int main(int argc, char** argv) {
                           {"json"});
       a.command = "reconstruct";
       return cli::cmd_reconstruct(a);
+    }
+    if (command == "export") {
+      a = cli::parse_args(argc, argv, 2, {"faiss", "npy"}, {});
+      return cli::cmd_export(a);
+    }
+    if (command == "import") {
+      a = cli::parse_args(argc, argv, 2, {"faiss", "npy", "output", "like", "shape", "fps"}, {});
+      return cli::cmd_import(a);
     }
     if (command == "eval") {
       a = cli::parse_args(argc, argv, 2,

@@ -28,8 +28,10 @@
 #include "deepsig/io/asf.hpp"
 #include "deepsig/io/binary.hpp"
 #include "deepsig/io/bvh.hpp"
+#include "deepsig/io/faiss.hpp"
 #include "deepsig/io/file.hpp"
 #include "deepsig/io/layout_file.hpp"
+#include "deepsig/io/mapped_file.hpp"
 #include "deepsig/io/segment_table.hpp"
 #include "deepsig/io/text.hpp"
 

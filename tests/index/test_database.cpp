@@ -2,7 +2,8 @@
 // index/knn.hpp on seeded random signatures (several shapes: whole-word channels, few bits with
 // many ties, channels that straddle words, more than 8 words), incremental adds, exact lookup,
 // batch queries on several threads, the memory bound, and the file format (round trip, golden
-// file, corrupted / truncated / foreign / hostile files with their exact messages).
+// files of versions 1 and 2, corrupted / truncated / foreign / hostile files with their exact
+// messages). The mapped open and the version-2 sections: test_mapped_database.cpp.
 #include <deepsig/index/database.hpp>
 #include <deepsig/math/random.hpp>
 
@@ -355,6 +356,12 @@ TEST(MotionDatabase, MemoryAtMost32BytesPerSegment) {
 
 // ---- files --------------------------------------------------------------------------------
 
+std::uint32_t get32(const std::string& b, std::size_t at) {
+  std::uint32_t v = 0;
+  for (std::size_t i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(static_cast<std::uint8_t>(b[at + i])) << (8 * i);
+  return v;
+}
+
 std::string golden_path() { return std::string(DEEPSIG_TEST_DATA_DIR) + "/database_v1.dsdb"; }
 
 constexpr std::uint32_t golden_word(std::uint32_t s, std::uint32_t w) {
@@ -379,8 +386,29 @@ TEST(MotionDatabaseFile, GoldenV1Loads) {
   }
   EXPECT_EQ(db.signature_words(0)[0], 0x9f3678b8u);  // as printed by the generator
   EXPECT_EQ(db.find_exact(db.signature_words(0)), (std::vector<std::uint32_t>{0, 4}));
+  // A version-1 file re-serializes as version 2, which holds the same database and is stable.
+  const std::string v2 = deepsig::serialize_database(db);
+  EXPECT_EQ(get32(v2, 8), 2u);
+  const MotionDatabase back = deepsig::parse_database(v2);
+  EXPECT_TRUE(back == db);
+  EXPECT_EQ(deepsig::serialize_database(back), v2);
+}
+
+TEST(MotionDatabaseFile, GoldenV2LoadsAndReserializesToTheSameBytes) {
+  const std::string path = std::string(DEEPSIG_TEST_DATA_DIR) + "/database_v2.dsdb";
+  const std::string bytes = deepsig::read_file(path);
+  const MotionDatabase db = deepsig::load_database(path);
+  EXPECT_TRUE(db == deepsig::load_database(golden_path()));  // written from the v1 golden file
+  EXPECT_EQ(db.model_info(), (deepsig::DatabaseModelInfo{"cmu62", "pos+vel", 0x5eed1234u}));
+  ASSERT_EQ(db.size(), 5u);
+  EXPECT_EQ(db.signature_words(0)[0], 0x9f3678b8u);
+  EXPECT_EQ(db.find_exact(db.signature_words(0)), (std::vector<std::uint32_t>{0, 4}));
   // Serializing again reproduces the file byte for byte (the format is stable).
-  EXPECT_EQ(deepsig::serialize_database(db), deepsig::read_file(golden_path()));
+  EXPECT_EQ(deepsig::serialize_database(db), bytes);
+  const MotionDatabase mapped = deepsig::map_database(path);
+  EXPECT_TRUE(mapped.is_mapped());
+  EXPECT_TRUE(mapped == db);
+  EXPECT_EQ(deepsig::serialize_database(mapped), bytes);
 }
 
 TEST(MotionDatabaseFile, SaveLoadRoundTrip) {
@@ -433,9 +461,10 @@ TEST(MotionDatabaseFile, CorruptedTruncatedForeignHostile) {
   EXPECT_EQ(parse_message("DSIGX"),
             "db.dsdb: error: at byte 0: not a deepsig database file (the first 8 bytes are not \"DSIGMTDB\")");
   EXPECT_EQ(parse_message("DSIGMTDB"), "db.dsdb: error: at byte 8: truncated: format version needs 4 bytes, only 0 remain");
-  std::string v2 = good;
-  put32(v2, 8, 2);
-  EXPECT_EQ(parse_message(v2), "db.dsdb: error: at byte 8: unsupported database format version 2 (this build reads version 1)");
+  std::string v3 = good;
+  put32(v3, 8, 3);
+  EXPECT_EQ(parse_message(v3),
+            "db.dsdb: error: at byte 8: unsupported database format version 3 (this build reads versions 1 and 2)");
   EXPECT_EQ(parse_message(good.substr(0, 371)),
             "db.dsdb: error: at byte 12: truncated: the file has 371 bytes, its header says 372");
   EXPECT_EQ(parse_message(good + "x"), "db.dsdb: error: at byte 12: trailing data: the file has 373 bytes, its header says 372");
@@ -486,8 +515,9 @@ TEST(MotionDatabaseFile, CorruptedTruncatedForeignHostile) {
   MotionDatabase small(3, 5, names(3));
   small.add_clip({"c", 30.0, 1}, std::vector<FrameRange>{{0, 0}}, std::vector<std::uint32_t>{7u});
   std::string s = deepsig::serialize_database(small);
-  put32(s, s.size() - 4, 7u | (1u << 20));
-  EXPECT_EQ(parse_message(reseal(s)), "db.dsdb: error: at byte " + std::to_string(s.size() - 4) +
+  const std::uint32_t sig_at = get32(s, 64);  // section 1's offset (low half)
+  put32(s, sig_at, 7u | (1u << 20));
+  EXPECT_EQ(parse_message(reseal(s)), "db.dsdb: error: at byte " + std::to_string(sig_at) +
                                           ": segment 0 has signature bits set beyond bit 15");
   EXPECT_THROW((void)deepsig::load_database(std::string(DEEPSIG_TEST_TMP_DIR) + "/does-not-exist.dsdb"),
                deepsig::io_error);

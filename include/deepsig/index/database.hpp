@@ -25,27 +25,55 @@
 //   - the clip of a segment is not stored per segment: a binary search over the clip table's
 //     first-segment ids finds it.
 //
-// The file format (version 1), all fields little-endian with fixed widths (io/binary.hpp):
+// The file format, version 2 (written by save_database), all fields little-endian with fixed
+// widths (io/binary.hpp). The per-segment sections are the in-memory arrays above, byte for
+// byte, each at a 64-byte aligned offset named in a fixed header, so map_database() can point a
+// MotionDatabase into a read-only mapping of the file without parsing anything per segment:
 //
-//   bytes   8   magic "DSIGMTDB"
-//   u32         format version (1)
-//   u64         total file size in bytes
-//   u32         CRC-32 (zlib polynomial) of every byte after this field, to the end of the file
-//   u32         flags (0; reserved)
-//   u32 C       channels (1..64);  u32 B  bits per channel (1..64)
-//   C x string  channel names (u32 length + bytes, at most 255 bytes each)
-//   model       string layout (<= 255 bytes), string features (<= 65535 bytes), u32 model checksum
-//   u32 K       clip count, then K x { string path (<= 4096 bytes), f64 fps (finite, > 0),
-//               u32 frames, u32 segment count }
-//   u32 N       segment count (= the sum of the clips' counts)
-//   N x         { u32 first frame, u32 last frame }  (first <= last < the clip's frames)
-//   N x W x u32 signature words, segment after segment (unused high bits zero)
+//   offset  field
+//        0  magic "DSIGMTDB" (8 bytes)
+//        8  u32 format version (2)
+//       12  u64 total file size in bytes (a multiple of 64)
+//       20  u32 CRC-32 (zlib polynomial) of every byte after this field, to the end of the file
+//       24  u32 flags (0; reserved)
+//       28  u32 C channels (1..64);  32  u32 B bits per channel (1..64)
+//       36  u32 K clip count;        40  u32 N segment count (<= 2^32 - 1)
+//       44  u32 section count (4)
+//       48  4 x { u64 offset, u64 size }: the sections, in this order and at these offsets:
+//             0 metadata     at 128
+//             1 signatures   at align64(end of metadata),  size ceil(N / 16) * 16 * W * 4
+//             2 frame ranges at align64(end of signatures), size N * 8
+//             3 lookup       at align64(end of ranges),     size N * 4
+//      112  zero padding to 128
+//   metadata:     C x string channel names (u32 length + bytes, <= 255 bytes each), string model
+//                 layout (<= 255), string features (<= 65535), u32 model checksum, then K x
+//                 { string path (<= 4096 bytes), f64 fps (finite, > 0), u32 frames,
+//                 u32 segment count } (the counts sum to N)
+//   signatures:   the blocked, word-major storage, padding lanes of the last block zero
+//   frame ranges: N x { u32 first, u32 last }  (first <= last < the clip's frames)
+//   lookup:       N x u32, segment ids sorted by (signature words, id): one run
+//   Every gap between sections, and the end of the file up to the next multiple of 64, is zero.
 //
-// Size and checksum come first, so truncation and corruption are reported before any other
-// field is trusted; the rest is still parsed as hostile (a crafted file can carry a valid
-// checksum): every count is checked against the remaining bytes before anything is allocated,
-// and trailing bytes are an error. Every problem throws deepsig::format_error; the parser never
-// crashes on any input (fuzz/fuzz_database.cpp). A parsed file re-serializes to the same bytes.
+// Version 1 (still read, never written): the same header up to the flags, then C, B, the
+// metadata as above, u32 N, N x { u32 first, u32 last }, N x W x u32 signature words segment
+// after segment; no lookup table (it is rebuilt) and no alignment.
+//
+// Trust. load_database / parse_database read and check everything: size and checksum first (so
+// truncation and corruption are reported before any other field is trusted), then every field
+// as hostile (a crafted file can carry a valid checksum): every count against the remaining
+// bytes before anything is allocated, every frame range, the unused signature bits, the
+// padding, and that the lookup table is exactly the one the signatures imply; trailing bytes are
+// an error. A parsed version-2 file re-serializes to the same bytes (a version-1 file
+// re-serializes to version 2). map_database checks the whole header, the metadata and clip
+// table (O(clips)) and every section's offset, size and bounds against the file size, and the
+// zero padding, in O(clips + 64) work, and NOT the checksum nor the per-segment contents (that
+// would read the file it exists not to read). So a mapped open never reads out of bounds and
+// never crashes on any file, but a corrupted or crafted file with a valid header can give wrong
+// answers: frame ranges outside their clip, signature bits beyond the signature, or an
+// unsorted lookup (find_exact may then miss matches, and throws format_error for an id out of
+// range instead of reading past the end). `deepsig info --verify` (verify_database) checks a
+// file fully. Every problem throws deepsig::format_error (fuzz/fuzz_database.cpp runs both
+// paths).
 #pragma once
 
 #include <algorithm>
@@ -56,6 +84,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <limits>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
@@ -69,6 +98,7 @@
 #include "deepsig/index/signature.hpp"
 #include "deepsig/io/binary.hpp"
 #include "deepsig/io/file.hpp"
+#include "deepsig/io/mapped_file.hpp"
 #include "deepsig/motion/frame_range.hpp"
 
 DEEPSIG_BEGIN_NAMESPACE
@@ -81,7 +111,8 @@ class database_error : public error {
 };
 
 inline constexpr std::string_view kDatabaseMagic = "DSIGMTDB";
-inline constexpr std::uint32_t kDatabaseFormatVersion = 1;
+/// The version save_database writes; version 1 is still read.
+inline constexpr std::uint32_t kDatabaseFormatVersion = 2;
 
 /// One indexed clip: its source file, frame rate and length in frames.
 struct ClipInfo {
@@ -126,8 +157,27 @@ struct BatchStats {
   std::size_t threads_used = 0;
 };
 
+namespace detail {
+/// The storage of a mapped database: the mapping and the per-segment arrays inside it. Shared
+/// (std::shared_ptr) by all copies of one mapped MotionDatabase.
+struct DbMapping {
+  MappedFile file;
+  std::span<const std::uint32_t> sigs;
+  std::span<const FrameRange> ranges;
+  std::span<const std::uint32_t> lookup;
+};
+struct DbFileAccess;
+}  // namespace detail
+
 /// The motion database of paper sections 4.1-4.2. Move-only-cheap value type (copyable too).
 /// Not thread-safe for writes; any number of threads may query a database nobody modifies.
+///
+/// Storage is owned (vectors) or, for a database from map_database(), points into a read-only
+/// mapping of its file that all copies share (std::shared_ptr), so copies never dangle and the
+/// mapping lives as long as its last copy. Every query works the same either way. The mutating
+/// calls (add_clip, shrink_to_fit, reserve) are copy-on-write: on a mapped database they first
+/// copy the per-segment arrays into owned storage (O(n), allocates about segment bytes) and
+/// drop this copy's reference to the mapping.
 class MotionDatabase {
  public:
   /// Segments per block of the signature storage.
@@ -164,8 +214,8 @@ class MotionDatabase {
   std::uint32_t add_clip(ClipInfo clip, std::span<const FrameRange> ranges, std::span<const Signature<C, B>> sigs);
 
   /// Number of segments.
-  [[nodiscard]] std::size_t size() const noexcept { return ranges_.size(); }
-  [[nodiscard]] bool empty() const noexcept { return ranges_.empty(); }
+  [[nodiscard]] std::size_t size() const noexcept { return range_span().size(); }
+  [[nodiscard]] bool empty() const noexcept { return size() == 0; }
   /// Number of clips.
   [[nodiscard]] std::size_t clip_count() const noexcept { return clips_.size(); }
   /// Clip `id` (< clip_count(), else std::out_of_range).
@@ -218,7 +268,8 @@ class MotionDatabase {
   [[nodiscard]] std::vector<std::uint32_t> channel_distances(std::span<const std::uint32_t> query,
                                                              std::size_t id) const;
 
-  /// Bytes held by the segment storage (vector capacities, not sizes), excluding the clip table.
+  /// Bytes held by the owned segment storage (vector capacities, not sizes), excluding the clip
+  /// table and a mapping (0 for a mapped database until a mutation copies it).
   [[nodiscard]] std::size_t segment_memory_bytes() const noexcept;
   /// Bytes held by the clip table (clip records, their path strings, first-segment ids).
   [[nodiscard]] std::size_t clip_table_bytes() const noexcept;
@@ -229,17 +280,33 @@ class MotionDatabase {
   /// Reserves room for `segments` more segments and `clips` more clips.
   void reserve(std::size_t segments, std::size_t clips = 0);
 
+  /// True when the per-segment storage points into a file mapping (map_database).
+  [[nodiscard]] bool is_mapped() const noexcept { return map_ != nullptr; }
+  /// The size of the mapped file (0 when not mapped); its pages are shared, paged in on use.
+  [[nodiscard]] std::size_t mapped_bytes() const noexcept { return map_ ? map_->file.size() : 0; }
+
   /// The raw blocked signature storage (see the header comment), for kernels and benchmarks.
-  [[nodiscard]] std::span<const std::uint32_t> blocked_signatures() const noexcept { return sigs_; }
+  [[nodiscard]] std::span<const std::uint32_t> blocked_signatures() const noexcept { return sig_span(); }
 
   friend bool operator==(const MotionDatabase& a, const MotionDatabase& b) noexcept;
 
  private:
   friend MotionDatabase parse_database(std::string_view bytes, const std::string& file);
+  friend struct detail::DbFileAccess;
 
-  [[nodiscard]] std::uint32_t word(std::size_t id, std::size_t w) const noexcept {
-    return sigs_[((id / kBlock) * words_ + w) * kBlock + id % kBlock];
+  [[nodiscard]] std::span<const std::uint32_t> sig_span() const noexcept {
+    return map_ ? map_->sigs : std::span<const std::uint32_t>(sigs_);
   }
+  [[nodiscard]] std::span<const FrameRange> range_span() const noexcept {
+    return map_ ? map_->ranges : std::span<const FrameRange>(ranges_);
+  }
+  [[nodiscard]] std::span<const std::uint32_t> lookup_span() const noexcept {
+    return map_ ? map_->lookup : std::span<const std::uint32_t>(lookup_);
+  }
+  [[nodiscard]] std::uint32_t word(std::size_t id, std::size_t w) const noexcept {
+    return sig_span()[((id / kBlock) * words_ + w) * kBlock + id % kBlock];
+  }
+  void unmap();  // copy-on-write: copies mapped storage into the vectors, drops the mapping
   void check_id(std::size_t id, const char* what) const;
   void check_query(std::span<const std::uint32_t> query, const char* what) const;
   void append_signatures(std::span<const std::uint32_t> words, std::size_t count);
@@ -265,21 +332,42 @@ class MotionDatabase {
   std::vector<FrameRange> ranges_;      // per segment
   std::vector<std::uint32_t> lookup_;   // ids in sorted runs by (words, id), see index_new_segments
   std::vector<std::uint32_t> runs_;     // start of each run in lookup_ (O(log n) runs)
+  // Set for a mapped database: then sigs_, ranges_ and lookup_ are empty and runs_ is empty
+  // (one run), and the storage is map_'s spans.
+  std::shared_ptr<const detail::DbMapping> map_;
 };
 
-/// The database file bytes (format version 1, see the header comment). Allocates the file.
+/// The database file bytes (format version 2, see the header comment). Allocates the file.
 [[nodiscard]] std::string serialize_database(const MotionDatabase& db);
 
 /// Parses database bytes; `file` names the source in messages. Throws format_error for anything
-/// but a complete, intact version-1 database, e.g. "db.dsdb: error: at byte 20: checksum
+/// but a complete, intact version-1 or version-2 database, e.g. "db.dsdb: error: at byte 20: checksum
 /// mismatch: stored 0x..., computed 0x... (the file is corrupted)".
 [[nodiscard]] MotionDatabase parse_database(std::string_view bytes, const std::string& file = "<memory>");
 
 /// Writes the database atomically (io/file.hpp). Throws io_error if it cannot be written.
 void save_database(const MotionDatabase& db, const std::filesystem::path& path);
 
-/// Reads and parses a database file. Throws io_error (cannot read) or format_error.
+/// Reads and parses a database file, checking everything (checksum included). Throws io_error
+/// (cannot read) or format_error.
 [[nodiscard]] MotionDatabase load_database(const std::filesystem::path& path);
+
+/// Opens a database file without reading it: maps it read-only (io/mapped_file.hpp) and points
+/// the returned database's per-segment storage into the mapping; queries page in what they
+/// touch. Checks the header, clip table and section bounds (format_error), but not the
+/// checksum or the per-segment contents (see "Trust" in the header comment). O(clips), no
+/// per-segment work or allocation. A version-1 file, or any file on a big-endian host, is
+/// loaded in full instead (as load_database; is_mapped() is then false). Throws io_error if the
+/// file cannot be opened or mapped.
+[[nodiscard]] MotionDatabase map_database(const std::filesystem::path& path);
+
+/// As above over an existing mapping or copy (MappedFile::copy_of), which the database keeps;
+/// `name` names the source in messages.
+[[nodiscard]] MotionDatabase map_database(MappedFile file, const std::string& name = "<memory>");
+
+/// Reads the file and checks it completely, checksum included, as load_database does; throws
+/// io_error or format_error, returns normally if the file is intact.
+void verify_database(const std::filesystem::path& path);
 
 DEEPSIG_END_NAMESPACE
 

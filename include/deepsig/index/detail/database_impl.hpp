@@ -228,7 +228,8 @@ inline SegmentInfo MotionDatabase::segment(std::size_t id) const {
   // The last clip whose first segment is <= id (empty clips before it share its first id).
   const auto it = std::upper_bound(clip_first_.begin(), clip_first_.end(), static_cast<std::uint32_t>(id));
   const auto clip_id = static_cast<std::uint32_t>(it - clip_first_.begin() - 1);
-  return {clip_id, ranges_[id].first, ranges_[id].last};
+  const FrameRange fr = range_span()[id];
+  return {clip_id, fr.first, fr.last};
 }
 
 inline std::vector<std::uint32_t> MotionDatabase::signature_words(std::size_t id) const {
@@ -337,6 +338,7 @@ inline std::uint32_t MotionDatabase::add_clip(ClipInfo clip, std::span<const Fra
   if (ranges.size() > kMax - size() || clips_.size() >= kMax) {
     throw database_error(where + ": the database would exceed 2^32 - 1 segments or clips");
   }
+  unmap();  // copy-on-write (after validation: nothing changes when add_clip throws)
   const std::size_t from = size();
   const auto id = static_cast<std::uint32_t>(clips_.size());
   clip_first_.push_back(static_cast<std::uint32_t>(from));
@@ -345,6 +347,15 @@ inline std::uint32_t MotionDatabase::add_clip(ClipInfo clip, std::span<const Fra
   append_signatures(words, ranges.size());
   index_new_segments(from);
   return id;
+}
+
+inline void MotionDatabase::unmap() {
+  if (!map_) return;
+  const std::shared_ptr<const detail::DbMapping> m = std::move(map_);
+  sigs_.assign(m->sigs.begin(), m->sigs.end());
+  ranges_.assign(m->ranges.begin(), m->ranges.end());
+  lookup_.assign(m->lookup.begin(), m->lookup.end());
+  runs_.clear();  // a mapped lookup table is one run
 }
 
 inline void MotionDatabase::append_signatures(std::span<const std::uint32_t> words, std::size_t count) {
@@ -412,7 +423,16 @@ inline std::vector<std::uint32_t> MotionDatabase::find_exact(std::span<const std
   std::vector<std::uint32_t> q(words.begin(), words.end());
   q[words_ - 1] &= last_word_mask_;
   // -1, 0, 1: segment id compared with the query by words only.
+  const std::size_t n = size();
   const auto cmp = [&](std::uint32_t id) {
+    // A mapped lookup table is not checked at open (see "Trust" in database.hpp): refuse an id
+    // out of range rather than read past the signatures. (Its order is not checked either: a
+    // table that is not sorted can only make this search miss matches.) Never true otherwise.
+    if (id >= n) {
+      throw format_error("<mapped database>", "the lookup table holds segment id " + std::to_string(id) +
+                                                  " but the database has " + std::to_string(n) +
+                                                  " segments (the file is corrupted)");
+    }
     for (std::size_t w = 0; w < words_; ++w) {
       const std::uint32_t x = word(id, w);
       if (x != q[w]) return x < q[w] ? -1 : 1;
@@ -420,10 +440,11 @@ inline std::vector<std::uint32_t> MotionDatabase::find_exact(std::span<const std
     return 0;
   };
   std::vector<std::uint32_t> out;
+  const std::span<const std::uint32_t> lookup = lookup_span();
   const std::size_t run_count = runs_.empty() ? 1 : runs_.size();
   for (std::size_t r = 0; r < run_count; ++r) {
-    const auto begin = lookup_.begin() + static_cast<std::ptrdiff_t>(runs_.empty() ? 0 : runs_[r]);
-    const auto end = r + 1 < run_count ? lookup_.begin() + static_cast<std::ptrdiff_t>(runs_[r + 1]) : lookup_.end();
+    const auto begin = lookup.begin() + static_cast<std::ptrdiff_t>(runs_.empty() ? 0 : runs_[r]);
+    const auto end = r + 1 < run_count ? lookup.begin() + static_cast<std::ptrdiff_t>(runs_[r + 1]) : lookup.end();
     auto it = std::partition_point(begin, end, [&](std::uint32_t id) { return cmp(id) < 0; });
     for (; it != end && cmp(*it) == 0; ++it) out.push_back(*it);
   }
@@ -457,6 +478,7 @@ inline std::size_t MotionDatabase::memory_bytes() const noexcept {
 }
 
 inline void MotionDatabase::shrink_to_fit() {
+  unmap();
   merge_lookup();
   runs_.shrink_to_fit();
   sigs_.shrink_to_fit();
@@ -467,6 +489,7 @@ inline void MotionDatabase::shrink_to_fit() {
 }
 
 inline void MotionDatabase::reserve(std::size_t segments, std::size_t clips) {
+  unmap();
   const std::size_t n = size() + segments;
   sigs_.reserve((n + kBlock - 1) / kBlock * kBlock * words_);
   ranges_.reserve(n);
@@ -478,7 +501,7 @@ inline void MotionDatabase::reserve(std::size_t segments, std::size_t clips) {
 inline bool operator==(const MotionDatabase& a, const MotionDatabase& b) noexcept {
   return a.channels_ == b.channels_ && a.bits_ == b.bits_ && a.channel_names_ == b.channel_names_ &&
          a.model_ == b.model_ && a.clips_ == b.clips_ && a.clip_first_ == b.clip_first_ &&
-         a.ranges_ == b.ranges_ && a.sigs_ == b.sigs_;
+         std::ranges::equal(a.range_span(), b.range_span()) && std::ranges::equal(a.sig_span(), b.sig_span());
 }
 
 // ---- queries ------------------------------------------------------------------------------
@@ -513,7 +536,7 @@ inline std::vector<Neighbor> MotionDatabase::query_impl(const std::uint32_t* q, 
   }
   if (n == 0 || (!is_radius && k == 0) || (is_radius && radius < 0.0)) return {};
   const std::vector<std::uint32_t> mask = word_mask(opts.channel_mask);
-  const std::uint32_t* sigs = sigs_.data();
+  const std::uint32_t* sigs = sig_span().data();
   const std::size_t W = words_;
 
   if (opts.weights.empty()) {
@@ -704,7 +727,7 @@ inline std::vector<std::vector<Neighbor>> MotionDatabase::knn_batch(std::span<co
       detail::dispatch_words(words_, [&]<std::size_t Words>() {
         for (std::size_t tile = 0; tile < n; tile += kTileSegments) {
           const std::size_t tn = (std::min)(kTileSegments, n - tile);
-          const std::uint32_t* base = sigs_.data() + tile * words_;  // tile is a multiple of 16
+          const std::uint32_t* base = sig_span().data() + tile * words_;  // tile is a multiple of 16
           for (std::size_t i = 0; i < m; ++i) {
             detail::scan_knn_small<Words>(base, tn, words_, q.data() + i * words_, mask.data(), k,
                                           best_d.data() + i * k, best_id.data() + i * k, count[i], tile);
@@ -752,133 +775,453 @@ inline std::vector<std::uint32_t> MotionDatabase::channel_distances(std::span<co
 
 // ---- files --------------------------------------------------------------------------------
 
-inline std::string serialize_database(const MotionDatabase& db) {
-  BinaryWriter w;
-  put_file_header(w, kDatabaseMagic, kDatabaseFormatVersion);
-  w.put_u32(static_cast<std::uint32_t>(db.channels()));
-  w.put_u32(static_cast<std::uint32_t>(db.bits_per_channel()));
-  for (const std::string& name : db.channel_names()) w.put_string(name);
-  w.put_string(db.model_info().layout);
-  w.put_string(db.model_info().features);
-  w.put_u32(db.model_info().model_checksum);
-  w.put_u32(static_cast<std::uint32_t>(db.clip_count()));
-  for (std::size_t c = 0; c < db.clip_count(); ++c) {
-    const ClipInfo& clip = db.clip(c);
-    w.put_string(clip.path);
-    w.put_f64(clip.fps);
-    w.put_u32(clip.frames);
-    w.put_u32(db.clip_segments(c).second);
+namespace detail {
+
+inline constexpr std::size_t kDbV2HeaderSize = 128;
+inline constexpr std::size_t kDbV2SectionCount = 4;
+inline constexpr std::size_t kDbAlign = 64;
+inline constexpr std::array<const char*, kDbV2SectionCount> kDbV2SectionNames = {"metadata", "signatures",
+                                                                                 "frame ranges", "lookup"};
+static_assert(sizeof(FrameRange) == 8 && alignof(FrameRange) == 4, "frame ranges are stored as two u32");
+
+inline constexpr std::uint64_t db_align(std::uint64_t x) noexcept { return (x + kDbAlign - 1) / kDbAlign * kDbAlign; }
+
+// Appends u32 values little-endian (one copy on little-endian hosts).
+inline void db_put_u32s(std::string& out, const std::uint32_t* v, std::size_t n) {
+  if constexpr (std::endian::native == std::endian::little) {
+    if (n != 0) out.append(reinterpret_cast<const char*>(v), n * 4);
+  } else {
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t b = 0; b < 4; ++b) out.push_back(static_cast<char>(static_cast<std::uint8_t>(v[i] >> (8 * b))));
+    }
   }
-  w.put_u32(static_cast<std::uint32_t>(db.size()));
-  for (std::size_t s = 0; s < db.size(); ++s) {
-    const SegmentInfo info = db.segment(s);
-    w.put_u32(info.first);
-    w.put_u32(info.last);
-  }
-  std::vector<std::uint32_t> words(db.words_per_signature());
-  for (std::size_t s = 0; s < db.size(); ++s) {
-    db.signature_words(s, words);
-    for (const std::uint32_t v : words) w.put_u32(v);
-  }
-  std::string bytes = w.take();
-  seal_file(bytes);
-  return bytes;
 }
+
+inline std::uint32_t db_get_u32(const char* p) noexcept {
+  std::uint32_t v = 0;
+  for (std::size_t b = 0; b < 4; ++b) v |= static_cast<std::uint32_t>(static_cast<std::uint8_t>(p[b])) << (8 * b);
+  return v;
+}
+
+// The checks of read_file_header (io/binary.hpp), with the checksum optional (a mapped open
+// does not read the file to verify it). Returns the version (1 or 2).
+inline std::uint32_t read_db_header(BinaryReader& r, std::string_view bytes, bool verify_checksum) {
+  const std::string_view magic = kDatabaseMagic;
+  if (bytes.size() < magic.size() && magic.substr(0, bytes.size()) == bytes) (void)r.bytes(magic.size(), "magic");
+  if (bytes.substr(0, magic.size()) != magic) {
+    r.fail(0, "not a deepsig database file (the first 8 bytes are not \"" + std::string(magic) + "\")");
+  }
+  (void)r.bytes(magic.size(), "magic");
+  const std::uint32_t version = r.u32("format version");
+  if (version != 1 && version != kDatabaseFormatVersion) {
+    r.fail(8, "unsupported database format version " + std::to_string(version) +
+                  " (this build reads versions 1 and " + std::to_string(kDatabaseFormatVersion) + ")");
+  }
+  const std::uint64_t stated_size = r.u64("file size");
+  if (stated_size != bytes.size()) {
+    r.fail(12, std::string(stated_size > bytes.size() ? "truncated: " : "trailing data: ") + "the file has " +
+                   std::to_string(bytes.size()) + " bytes, its header says " + std::to_string(stated_size));
+  }
+  const std::uint32_t stored_crc = r.u32("checksum");
+  if (verify_checksum) {
+    const std::uint32_t actual_crc = crc32(bytes.substr(kFileHeaderSize));
+    if (stored_crc != actual_crc) {
+      r.fail(20, "checksum mismatch: stored " + hex32(stored_crc) + ", computed " + hex32(actual_crc) +
+                     " (the file is corrupted)");
+    }
+  }
+  const std::size_t at = r.position();
+  const std::uint32_t flags = r.u32("flags");
+  if (flags != 0) r.fail(at, "unknown flags " + hex32(flags));
+  return version;
+}
+
+// Where the sections of a version-2 file are (validated against the file size).
+struct DbV2Layout {
+  std::array<std::uint64_t, kDbV2SectionCount> offset{};
+  std::array<std::uint64_t, kDbV2SectionCount> size{};
+};
+
+// The parts of reading and writing that need the database's internals.
+struct DbFileAccess {
+  // Channel names, model descriptor and clip table, from r (shared by both versions). For
+  // version 1 the clip count is read here (`clip_count` empty); version 2 gives it from the
+  // header. Sets db.clips_, clip_first_ and returns the database; `total` gets the sum of the
+  // clips' segment counts, `per_clip` each count.
+  static MotionDatabase read_metadata(BinaryReader& r, std::size_t at, std::uint32_t channels, std::uint32_t bits,
+                                      const std::uint32_t* clip_count_v2, std::uint64_t& total,
+                                      std::vector<std::uint32_t>& per_clip) {
+    if (channels == 0 || channels > kDbMaxChannels || bits == 0 || bits > kDbMaxBits) {
+      r.fail(at, "signature shape " + std::to_string(channels) + " channels x " + std::to_string(bits) +
+                     " bits is outside 1..64 x 1..64");
+    }
+    r.require(channels, 4, "channel names");
+    std::vector<std::string> names;
+    names.reserve(channels);
+    for (std::uint32_t c = 0; c < channels; ++c) names.emplace_back(r.string(kDbMaxName, "channel name"));
+    MotionDatabase db(channels, bits, std::move(names));
+    DatabaseModelInfo model;
+    model.layout = std::string(r.string(kDbMaxName, "model layout"));
+    model.features = std::string(r.string(kDbMaxFeatures, "model features"));
+    model.model_checksum = r.u32("model checksum");
+    db.model_ = std::move(model);
+    // A clip record is at least 20 bytes (empty path).
+    std::size_t clip_count = 0;
+    if (clip_count_v2 == nullptr) {
+      clip_count = r.count(20, std::numeric_limits<std::uint32_t>::max(), "clip count");
+    } else {
+      clip_count = *clip_count_v2;
+      r.require(clip_count, 20, "clips");
+    }
+    db.clips_.reserve(clip_count);
+    db.clip_first_.reserve(clip_count);
+    total = 0;
+    per_clip.clear();
+    per_clip.reserve(clip_count);
+    for (std::size_t c = 0; c < clip_count; ++c) {
+      ClipInfo clip;
+      clip.path = std::string(r.string(kDbMaxPath, "clip path"));
+      at = r.position();
+      clip.fps = r.f64("clip frame rate");
+      if (!std::isfinite(clip.fps) || !(clip.fps > 0.0)) {
+        r.fail(at, "clip " + std::to_string(c) + " has a frame rate that is not finite and positive");
+      }
+      clip.frames = r.u32("clip frames");
+      at = r.position();
+      const std::uint32_t segs = r.u32("clip segment count");
+      db.clip_first_.push_back(static_cast<std::uint32_t>(total));
+      total += segs;
+      if (total > std::numeric_limits<std::uint32_t>::max()) r.fail(at, "the clips hold more than 2^32 - 1 segments");
+      per_clip.push_back(segs);
+      db.clips_.push_back(std::move(clip));
+    }
+    return db;
+  }
+
+  static void check_range(const BinaryReader& r, std::size_t at, const MotionDatabase& db, std::size_t s,
+                          std::size_t c, const FrameRange& fr) {
+    if (fr.first > fr.last || fr.last >= db.clips_[c].frames) {
+      r.fail(at, "segment " + std::to_string(s) + " has frames " + std::to_string(fr.first) + ".." +
+                     std::to_string(fr.last) + ", outside clip " + std::to_string(c) + "'s " +
+                     std::to_string(db.clips_[c].frames) + " frames");
+    }
+  }
+
+  static MotionDatabase parse_v1(BinaryReader& r) {
+    const std::size_t at0 = r.position();
+    const std::uint32_t channels = r.u32("channel count");
+    const std::uint32_t bits = r.u32("bits per channel");
+    std::uint64_t total = 0;
+    std::vector<std::uint32_t> per_clip;
+    MotionDatabase db = read_metadata(r, at0, channels, bits, nullptr, total, per_clip);
+    const std::size_t W = db.words_;
+    std::size_t at = r.position();
+    const std::size_t n = r.u32("segment count");
+    if (n != total) {
+      r.fail(at, "segment count " + std::to_string(n) + " differs from the clips' total " + std::to_string(total));
+    }
+    r.require(n, 8 + 4 * W, "segments");
+    db.ranges_.resize(n);
+    std::size_t s = 0;
+    for (std::size_t c = 0; c < per_clip.size(); ++c) {
+      for (std::uint32_t j = 0; j < per_clip[c]; ++j, ++s) {
+        FrameRange fr;
+        fr.first = r.u32("first frame");
+        fr.last = r.u32("last frame");
+        check_range(r, r.position() - 8, db, s, c, fr);
+        db.ranges_[s] = fr;
+      }
+    }
+    constexpr std::size_t L = MotionDatabase::kBlock;
+    db.sigs_.assign((n + L - 1) / L * L * W, 0u);
+    for (s = 0; s < n; ++s) {
+      for (std::size_t w = 0; w < W; ++w) {
+        at = r.position();
+        const std::uint32_t v = r.u32("signature word");
+        if (w + 1 == W && (v & ~db.last_word_mask_) != 0) {
+          r.fail(at, "segment " + std::to_string(s) + " has signature bits set beyond bit " +
+                         std::to_string(std::size_t{channels} * bits));
+        }
+        db.sigs_[((s / L) * W + w) * L + s % L] = v;
+      }
+    }
+    r.expect_end("the last signature");
+    db.lookup_.reserve(n);
+    db.index_new_segments(0);
+    db.shrink_to_fit();
+    return db;
+  }
+
+  // The version-2 header after the flags, the metadata section and every section bound and
+  // padding byte: O(clips + W), nothing per segment. `bytes` is the whole file, `r` positioned
+  // after the flags. Returns the database with its metadata and clip table; `layout` gets the
+  // sections.
+  static MotionDatabase read_v2_frame(BinaryReader& r, std::string_view bytes, DbV2Layout& layout) {
+    const std::size_t at0 = r.position();
+    const std::uint32_t channels = r.u32("channel count");
+    const std::uint32_t bits = r.u32("bits per channel");
+    const std::uint32_t clips = r.u32("clip count");
+    const std::uint32_t n = r.u32("segment count");
+    std::size_t at = r.position();
+    const std::uint32_t sections = r.u32("section count");
+    if (sections != kDbV2SectionCount) {
+      r.fail(at, "section count " + std::to_string(sections) + ", expected " + std::to_string(kDbV2SectionCount));
+    }
+    for (std::size_t i = 0; i < kDbV2SectionCount; ++i) {
+      layout.offset[i] = r.u64("section offset");
+      layout.size[i] = r.u64("section size");
+    }
+    at = r.position();
+    const std::string_view pad = r.bytes(kDbV2HeaderSize - r.position(), "header padding");
+    if (pad.find_first_not_of('\0') != std::string_view::npos) r.fail(at, "nonzero header padding");
+    if (channels == 0 || channels > kDbMaxChannels || bits == 0 || bits > kDbMaxBits) {
+      r.fail(at0, "signature shape " + std::to_string(channels) + " channels x " + std::to_string(bits) +
+                      " bits is outside 1..64 x 1..64");
+    }
+    // The section table: fixed order, each at the 64-byte aligned end of the previous one, of
+    // the size the counts imply (the metadata's is its own), inside the file, and the file ends
+    // at the aligned end of the last one. All arithmetic in u64 on values bounded by the file
+    // size or by 2^32 * 16 * 128 * 4, so nothing overflows.
+    const std::uint64_t file_size = bytes.size();
+    const std::uint64_t W = (std::uint64_t{channels} * bits + 31) / 32;
+    const std::uint64_t L = MotionDatabase::kBlock;
+    const std::array<std::uint64_t, kDbV2SectionCount> expected_size = {
+        layout.size[0], (std::uint64_t{n} + L - 1) / L * L * W * 4, std::uint64_t{n} * 8, std::uint64_t{n} * 4};
+    std::uint64_t expected_offset = kDbV2HeaderSize;
+    for (std::size_t i = 0; i < kDbV2SectionCount; ++i) {
+      const std::size_t entry = 48 + 16 * i;
+      const std::string name = std::string("the ") + kDbV2SectionNames[i] + " section";
+      if (layout.offset[i] != expected_offset) {
+        r.fail(entry, name + " is at offset " + std::to_string(layout.offset[i]) + ", expected " +
+                          std::to_string(expected_offset));
+      }
+      if (layout.size[i] != expected_size[i]) {
+        r.fail(entry + 8, name + " has " + std::to_string(layout.size[i]) + " bytes, expected " +
+                              std::to_string(expected_size[i]) + " for " + std::to_string(n) + " segments");
+      }
+      if (layout.offset[i] > file_size || layout.size[i] > file_size - layout.offset[i]) {
+        r.fail(entry, "truncated: " + name + " (" + std::to_string(layout.size[i]) + " bytes at offset " +
+                          std::to_string(layout.offset[i]) + ") ends past the end of the file (" +
+                          std::to_string(file_size) + " bytes)");
+      }
+      expected_offset = db_align(layout.offset[i] + layout.size[i]);
+    }
+    if (expected_offset != file_size) {
+      r.fail(12, "the file has " + std::to_string(file_size) + " bytes, its sections end at " +
+                     std::to_string(expected_offset));
+    }
+    // Zero padding between the sections and at the end (each gap < 64 bytes).
+    for (std::size_t i = 0; i < kDbV2SectionCount; ++i) {
+      const std::uint64_t end = layout.offset[i] + layout.size[i];
+      const std::uint64_t next = i + 1 < kDbV2SectionCount ? layout.offset[i + 1] : file_size;
+      const std::string_view gap = bytes.substr(static_cast<std::size_t>(end), static_cast<std::size_t>(next - end));
+      const std::size_t bad = gap.find_first_not_of('\0');
+      if (bad != std::string_view::npos) {
+        r.fail(static_cast<std::size_t>(end) + bad,
+               std::string("nonzero padding after the ") + kDbV2SectionNames[i] + " section");
+      }
+    }
+    // The metadata section, read as hostile, must be consumed exactly.
+    BinaryReader m(bytes.substr(0, static_cast<std::size_t>(layout.offset[0] + layout.size[0])), r.file());
+    (void)m.bytes(kDbV2HeaderSize, "header");
+    std::uint64_t total = 0;
+    std::vector<std::uint32_t> per_clip;
+    MotionDatabase db = read_metadata(m, at0, channels, bits, &clips, total, per_clip);
+    if (total != n) {
+      r.fail(40, "segment count " + std::to_string(n) + " differs from the clips' total " + std::to_string(total));
+    }
+    m.expect_end("the clip table (the metadata section is longer than its content)");
+    // The padding lanes of the last signature block are zero (at most 16 x 128 words).
+    if (n % L != 0) {
+      const std::uint64_t block = layout.offset[1] + (std::uint64_t{n} / L) * L * W * 4;
+      for (std::uint64_t w = 0; w < W; ++w) {
+        for (std::uint64_t l = n % L; l < L; ++l) {
+          const std::uint64_t pos = block + (w * L + l) * 4;
+          if (db_get_u32(bytes.data() + pos) != 0) {
+            r.fail(static_cast<std::size_t>(pos), "nonzero signature padding after the last segment");
+          }
+        }
+      }
+    }
+    return db;
+  }
+
+  // A version-2 file read in full: every per-segment check, into owned storage.
+  static MotionDatabase parse_v2(BinaryReader& r, std::string_view bytes) {
+    DbV2Layout layout;
+    MotionDatabase db = read_v2_frame(r, bytes, layout);
+    const std::size_t W = db.words_;
+    constexpr std::size_t L = MotionDatabase::kBlock;
+    const auto n = static_cast<std::size_t>(layout.size[2] / 8);
+    const char* sig_bytes = bytes.data() + layout.offset[1];
+    const std::size_t sig_words = static_cast<std::size_t>(layout.size[1] / 4);
+    db.sigs_.resize(sig_words);
+    if constexpr (std::endian::native == std::endian::little) {
+      if (sig_words != 0) std::memcpy(db.sigs_.data(), sig_bytes, sig_words * 4);
+    } else {
+      for (std::size_t i = 0; i < sig_words; ++i) db.sigs_[i] = db_get_u32(sig_bytes + 4 * i);
+    }
+    for (std::size_t s = 0; s < n; ++s) {
+      const std::size_t i = ((s / L) * W + W - 1) * L + s % L;
+      if ((db.sigs_[i] & ~db.last_word_mask_) != 0) {
+        r.fail(static_cast<std::size_t>(layout.offset[1]) + 4 * i,
+               "segment " + std::to_string(s) + " has signature bits set beyond bit " +
+                   std::to_string(db.channels_ * db.bits_));
+      }
+    }
+    db.ranges_.resize(n);
+    const char* range_bytes = bytes.data() + layout.offset[2];
+    std::size_t s = 0;
+    for (std::size_t c = 0; c < db.clips_.size(); ++c) {
+      const std::size_t end = c + 1 < db.clips_.size() ? db.clip_first_[c + 1] : n;
+      for (; s < end; ++s) {
+        const FrameRange fr{db_get_u32(range_bytes + 8 * s), db_get_u32(range_bytes + 8 * s + 4)};
+        check_range(r, static_cast<std::size_t>(layout.offset[2]) + 8 * s, db, s, c, fr);
+        db.ranges_[s] = fr;
+      }
+    }
+    // The lookup table must be exactly the one the signatures imply: a permutation of 0..n-1,
+    // strictly increasing by (words, id). O(n W), cheaper than rebuilding it by sorting.
+    db.lookup_.resize(n);
+    const char* lookup_bytes = bytes.data() + layout.offset[3];
+    std::vector<bool> seen(n, false);
+    const auto less = [&db](std::uint32_t a, std::uint32_t b) {
+      for (std::size_t w = 0; w < db.words_; ++w) {
+        const std::uint32_t x = db.word(a, w);
+        const std::uint32_t y = db.word(b, w);
+        if (x != y) return x < y;
+      }
+      return a < b;
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t id = db_get_u32(lookup_bytes + 4 * i);
+      const std::size_t at = static_cast<std::size_t>(layout.offset[3]) + 4 * i;
+      if (id >= n || seen[id]) {
+        r.fail(at, "the lookup table holds segment id " + std::to_string(id) +
+                       (id >= n ? " out of range" : std::string(" twice")));
+      }
+      seen[id] = true;
+      if (i > 0 && !less(db.lookup_[i - 1], id)) {
+        r.fail(at, "the lookup table is not sorted by signature (entry " + std::to_string(i) + ")");
+      }
+      db.lookup_[i] = id;
+    }
+    db.runs_.clear();
+    return db;
+  }
+
+  static MotionDatabase map_v2(MappedFile file, const std::string& name) {
+    const std::string_view bytes = file.bytes();
+    BinaryReader r(bytes, name);
+    (void)read_db_header(r, bytes, false);
+    DbV2Layout layout;
+    MotionDatabase db = read_v2_frame(r, bytes, layout);
+    // MappedFile's data is 64-byte aligned, the sections at 64-byte offsets: the spans are
+    // aligned arrays of u32 (FrameRange is two u32, checked above).
+    DEEPSIG_ASSERT(reinterpret_cast<std::uintptr_t>(file.data()) % kDbAlign == 0);
+    auto m = std::make_shared<DbMapping>();
+    m->file = std::move(file);  // the bytes stay where they are
+    const char* base = m->file.data();
+    const auto n = static_cast<std::size_t>(layout.size[2] / 8);
+    if (n != 0) {
+      m->sigs = {reinterpret_cast<const std::uint32_t*>(base + layout.offset[1]),
+                 static_cast<std::size_t>(layout.size[1] / 4)};
+      m->ranges = {reinterpret_cast<const FrameRange*>(base + layout.offset[2]), n};
+      m->lookup = {reinterpret_cast<const std::uint32_t*>(base + layout.offset[3]), n};
+    }
+    db.map_ = std::move(m);
+    return db;
+  }
+
+  static std::string serialize(const MotionDatabase& db) {
+    const std::size_t n = db.size();
+    const std::size_t W = db.words_;
+    BinaryWriter meta;
+    for (const std::string& name : db.channel_names_) meta.put_string(name);
+    meta.put_string(db.model_.layout);
+    meta.put_string(db.model_.features);
+    meta.put_u32(db.model_.model_checksum);
+    for (std::size_t c = 0; c < db.clips_.size(); ++c) {
+      const ClipInfo& clip = db.clips_[c];
+      meta.put_string(clip.path);
+      meta.put_f64(clip.fps);
+      meta.put_u32(clip.frames);
+      meta.put_u32(db.clip_segments(c).second);
+    }
+    const std::string meta_bytes = meta.take();
+    DbV2Layout layout;
+    constexpr std::size_t L = MotionDatabase::kBlock;
+    layout.size = {meta_bytes.size(), (n + L - 1) / L * L * W * 4, n * 8, n * 4};
+    std::uint64_t at = kDbV2HeaderSize;
+    for (std::size_t i = 0; i < kDbV2SectionCount; ++i) {
+      layout.offset[i] = at;
+      at = db_align(at + layout.size[i]);
+    }
+    BinaryWriter w;
+    put_file_header(w, kDatabaseMagic, kDatabaseFormatVersion);
+    w.put_u32(static_cast<std::uint32_t>(db.channels_));
+    w.put_u32(static_cast<std::uint32_t>(db.bits_));
+    w.put_u32(static_cast<std::uint32_t>(db.clips_.size()));
+    w.put_u32(static_cast<std::uint32_t>(n));
+    w.put_u32(static_cast<std::uint32_t>(kDbV2SectionCount));
+    for (std::size_t i = 0; i < kDbV2SectionCount; ++i) {
+      w.put_u64(layout.offset[i]);
+      w.put_u64(layout.size[i]);
+    }
+    std::string bytes = w.take();
+    bytes.reserve(static_cast<std::size_t>(at));
+    const auto pad = [&bytes] { bytes.resize(static_cast<std::size_t>(db_align(bytes.size())), '\0'); };
+    pad();
+    bytes.append(meta_bytes);
+    pad();
+    const std::span<const std::uint32_t> sigs = db.sig_span();
+    DEEPSIG_ASSERT(sigs.size() * 4 == layout.size[1]);
+    db_put_u32s(bytes, sigs.data(), sigs.size());
+    pad();
+    for (const FrameRange& fr : db.range_span()) {
+      const std::array<std::uint32_t, 2> v = {fr.first, fr.last};
+      db_put_u32s(bytes, v.data(), 2);
+    }
+    pad();
+    // One sorted run: merge the runs of an incrementally built table into a copy.
+    if (db.runs_.size() <= 1) {
+      const std::span<const std::uint32_t> lookup = db.lookup_span();
+      db_put_u32s(bytes, lookup.data(), lookup.size());
+    } else {
+      std::vector<std::uint32_t> lookup(db.lookup_);
+      const auto less = [&db](std::uint32_t a, std::uint32_t b) {
+        for (std::size_t w2 = 0; w2 < db.words_; ++w2) {
+          const std::uint32_t x = db.word(a, w2);
+          const std::uint32_t y = db.word(b, w2);
+          if (x != y) return x < y;
+        }
+        return a < b;
+      };
+      std::vector<std::uint32_t> runs(db.runs_);
+      while (runs.size() > 1) {
+        const std::size_t last = runs.back();
+        const std::size_t prev = runs[runs.size() - 2];
+        std::inplace_merge(lookup.begin() + static_cast<std::ptrdiff_t>(prev),
+                           lookup.begin() + static_cast<std::ptrdiff_t>(last), lookup.end(), less);
+        runs.pop_back();
+      }
+      db_put_u32s(bytes, lookup.data(), lookup.size());
+    }
+    pad();
+    DEEPSIG_ASSERT(bytes.size() == at);
+    seal_file(bytes);
+    return bytes;
+  }
+};
+
+}  // namespace detail
+
+inline std::string serialize_database(const MotionDatabase& db) { return detail::DbFileAccess::serialize(db); }
 
 inline MotionDatabase parse_database(std::string_view bytes, const std::string& file) {
   BinaryReader r(bytes, file);
-  (void)read_file_header(r, bytes, kDatabaseMagic, "database", [&](std::uint32_t version) {
-    if (version != kDatabaseFormatVersion) {
-      r.fail(8, "unsupported database format version " + std::to_string(version) + " (this build reads version " +
-                    std::to_string(kDatabaseFormatVersion) + ")");
-    }
-  });
-  std::size_t at = r.position();
-  at = r.position();
-  const std::uint32_t channels = r.u32("channel count");
-  const std::uint32_t bits = r.u32("bits per channel");
-  if (channels == 0 || channels > detail::kDbMaxChannels || bits == 0 || bits > detail::kDbMaxBits) {
-    r.fail(at, "signature shape " + std::to_string(channels) + " channels x " + std::to_string(bits) +
-                   " bits is outside 1..64 x 1..64");
-  }
-  r.require(channels, 4, "channel names");
-  std::vector<std::string> names;
-  names.reserve(channels);
-  for (std::uint32_t c = 0; c < channels; ++c) names.emplace_back(r.string(detail::kDbMaxName, "channel name"));
-  MotionDatabase db(channels, bits, std::move(names));
-  DatabaseModelInfo model;
-  model.layout = std::string(r.string(detail::kDbMaxName, "model layout"));
-  model.features = std::string(r.string(detail::kDbMaxFeatures, "model features"));
-  model.model_checksum = r.u32("model checksum");
-  db.model_ = std::move(model);
-
-  const std::size_t W = db.words_;
-  // A clip record is at least 20 bytes (empty path).
-  const std::size_t clip_count = r.count(20, std::numeric_limits<std::uint32_t>::max(), "clip count");
-  db.clips_.reserve(clip_count);
-  db.clip_first_.reserve(clip_count);
-  std::uint64_t total = 0;
-  std::vector<std::uint32_t> per_clip;
-  per_clip.reserve(clip_count);
-  for (std::size_t c = 0; c < clip_count; ++c) {
-    ClipInfo clip;
-    clip.path = std::string(r.string(detail::kDbMaxPath, "clip path"));
-    at = r.position();
-    clip.fps = r.f64("clip frame rate");
-    if (!std::isfinite(clip.fps) || !(clip.fps > 0.0)) {
-      r.fail(at, "clip " + std::to_string(c) + " has a frame rate that is not finite and positive");
-    }
-    clip.frames = r.u32("clip frames");
-    at = r.position();
-    const std::uint32_t segs = r.u32("clip segment count");
-    db.clip_first_.push_back(static_cast<std::uint32_t>(total));
-    total += segs;
-    if (total > std::numeric_limits<std::uint32_t>::max()) {
-      r.fail(at, "the clips hold more than 2^32 - 1 segments");
-    }
-    per_clip.push_back(segs);
-    db.clips_.push_back(std::move(clip));
-  }
-  at = r.position();
-  const std::size_t n = r.u32("segment count");
-  if (n != total) {
-    r.fail(at, "segment count " + std::to_string(n) + " differs from the clips' total " + std::to_string(total));
-  }
-  r.require(n, 8 + 4 * W, "segments");
-  db.ranges_.resize(n);
-  at = r.position();
-  std::size_t s = 0;
-  for (std::size_t c = 0; c < clip_count; ++c) {
-    for (std::uint32_t j = 0; j < per_clip[c]; ++j, ++s) {
-      FrameRange fr;
-      fr.first = r.u32("first frame");
-      fr.last = r.u32("last frame");
-      if (fr.first > fr.last || fr.last >= db.clips_[c].frames) {
-        r.fail(r.position() - 8, "segment " + std::to_string(s) + " has frames " + std::to_string(fr.first) + ".." +
-                                     std::to_string(fr.last) + ", outside clip " + std::to_string(c) + "'s " +
-                                     std::to_string(db.clips_[c].frames) + " frames");
-      }
-      db.ranges_[s] = fr;
-    }
-  }
-  constexpr std::size_t L = MotionDatabase::kBlock;
-  db.sigs_.assign((n + L - 1) / L * L * W, 0u);
-  for (s = 0; s < n; ++s) {
-    for (std::size_t w = 0; w < W; ++w) {
-      at = r.position();
-      const std::uint32_t v = r.u32("signature word");
-      if (w + 1 == W && (v & ~db.last_word_mask_) != 0) {
-        r.fail(at, "segment " + std::to_string(s) + " has signature bits set beyond bit " +
-                       std::to_string(std::size_t{channels} * bits));
-      }
-      db.sigs_[((s / L) * W + w) * L + s % L] = v;
-    }
-  }
-  r.expect_end("the last signature");
-  db.lookup_.reserve(n);
-  db.index_new_segments(0);
-  db.shrink_to_fit();
-  return db;
+  const std::uint32_t version = detail::read_db_header(r, bytes, true);
+  return version == 1 ? detail::DbFileAccess::parse_v1(r) : detail::DbFileAccess::parse_v2(r, bytes);
 }
 
 inline void save_database(const MotionDatabase& db, const std::filesystem::path& path) {
@@ -889,5 +1232,21 @@ inline MotionDatabase load_database(const std::filesystem::path& path) {
   const std::string bytes = read_file(path);
   return parse_database(bytes, path.string());
 }
+
+inline MotionDatabase map_database(MappedFile file, const std::string& name) {
+  const std::string_view bytes = file.bytes();
+  // Version 1 has no sections to map, and a big-endian host cannot use the little-endian
+  // arrays in place: both are read in full.
+  const bool v2 = bytes.size() >= 12 && bytes.substr(0, 8) == kDatabaseMagic &&
+                  detail::db_get_u32(bytes.data() + 8) == kDatabaseFormatVersion;
+  if (!v2 || std::endian::native != std::endian::little) return parse_database(bytes, name);
+  return detail::DbFileAccess::map_v2(std::move(file), name);
+}
+
+inline MotionDatabase map_database(const std::filesystem::path& path) {
+  return map_database(MappedFile::open(path), path.string());
+}
+
+inline void verify_database(const std::filesystem::path& path) { (void)load_database(path); }
 
 DEEPSIG_END_NAMESPACE
