@@ -8,7 +8,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -201,22 +200,15 @@ std::vector<std::vector<float>> standardized_raw(const EvalSet& set) {
   return z;
 }
 
-// Pairwise distances of the DTW baseline: per-frame Euclidean cost on the standardized raw
-// frames, summed along the best path and divided by the two lengths (so long segments are not
-// penalized for their length). Symmetric; computed once per pair on `threads` threads.
-std::vector<double> dtw_matrix(const EvalSet& set, unsigned threads) {
-  const std::size_t n = set.raw.size(), d = set.raw_dims;
-  const std::vector<std::vector<float>> z = standardized_raw(set);
+// The symmetric n x n matrix of distance(i, j), computed once per pair i < j on `threads`
+// threads (rows handed out one at a time); the diagonal is 0.
+template <class Distance>
+std::vector<double> pairwise_matrix(std::size_t n, unsigned threads, Distance&& distance) {
   std::vector<double> out(n * n, 0.0);
   std::atomic<std::size_t> next{0};
   auto work = [&] {
-    for (std::size_t i = next++; i < n; i = next++) {
-      for (std::size_t j = i + 1; j < n; ++j) {
-        const std::size_t a = z[i].size() / d, b = z[j].size() / d;
-        const deepsig::DtwResult r = deepsig::dtw_frames(z[i].data(), a, z[j].data(), b, d);
-        out[i * n + j] = out[j * n + i] = r.cost / static_cast<double>(a + b);
-      }
-    }
+    for (std::size_t i = next++; i < n; i = next++)
+      for (std::size_t j = i + 1; j < n; ++j) out[i * n + j] = out[j * n + i] = distance(i, j);
   };
   {
     std::vector<std::jthread> pool;
@@ -224,6 +216,18 @@ std::vector<double> dtw_matrix(const EvalSet& set, unsigned threads) {
     work();
   }
   return out;
+}
+
+// Pairwise distances of the DTW baseline: per-frame Euclidean cost on the standardized raw
+// frames, summed along the best path and divided by the two lengths (so long segments are not
+// penalized for their length).
+std::vector<double> dtw_matrix(const EvalSet& set, unsigned threads) {
+  const std::size_t d = set.raw_dims;
+  const std::vector<std::vector<float>> z = standardized_raw(set);
+  return pairwise_matrix(set.raw.size(), threads, [&](std::size_t i, std::size_t j) {
+    const std::size_t a = z[i].size() / d, b = z[j].size() / d;
+    return deepsig::dtw_frames(z[i].data(), a, z[j].data(), b, d).cost / static_cast<double>(a + b);
+  });
 }
 
 struct MethodScores {
@@ -289,29 +293,13 @@ int eval_retrieval(const Args& a) {
       const std::size_t words = model.words_per_signature();
       std::vector<std::uint32_t> w(set.parts.rows() * words);
       model.encode(set.parts.views(), w);
-      std::vector<double> d(n * n, 0.0);
-      std::atomic<std::size_t> next{0};
-      auto work = [&] {
-        for (std::size_t i = next++; i < n; i = next++) {
-          for (std::size_t j = i + 1; j < n; ++j) {
-            const std::size_t a0 = set.part_first[i], b0 = set.part_first[j];
-            const std::size_t na = set.part_first[i + 1] - a0, nb = set.part_first[j + 1] - b0;
-            auto cost = [&](std::size_t x, std::size_t y) {
-              const std::uint32_t* p = w.data() + (a0 + x) * words;
-              const std::uint32_t* q = w.data() + (b0 + y) * words;
-              int differ = 0;
-              for (std::size_t k = 0; k < words; ++k) differ += std::popcount(p[k] ^ q[k]);
-              return static_cast<double>(differ);
-            };
-            d[i * n + j] = d[j * n + i] = deepsig::dtw(na, nb, cost).cost / static_cast<double>(na + nb);
-          }
-        }
-      };
-      {
-        std::vector<std::jthread> pool;
-        for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
-        work();
-      }
+      const deepsig::CodeHammingDistance hamming{w, words};
+      const std::vector<double> d = pairwise_matrix(n, threads, [&](std::size_t i, std::size_t j) {
+        const std::size_t a0 = set.part_first[i], b0 = set.part_first[j];
+        const std::size_t na = set.part_first[i + 1] - a0, nb = set.part_first[j + 1] - b0;
+        auto cost = [&](std::size_t x, std::size_t y) { return hamming(a0 + x, b0 + y); };
+        return deepsig::dtw(na, nb, cost).cost / static_cast<double>(na + nb);
+      });
       return deepsig::evaluate_leave_one_out(n, std::span<const double>(d), set.labels, set.groups, threads);
     });
   }

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -272,6 +273,39 @@ TEST(Features, ADummyRootAboveTheLayoutsRootChangesNothing) {
       }
     }
   }
+}
+
+// What docs/evaluation.md says of the Bandai-Namco walks (DEEPSIG_DATA/bandai, CC BY-NC 4.0,
+// read from there): walk, walk-left and walk-right all walk forward, within 40 degrees of the
+// direction the actor faces at the first frame; they differ in that facing (-15..15, +50..+90
+// and -90..-50 degrees). So the relocated features (turned to face forward) cannot tell them
+// apart.
+TEST(Features, BandaiWalksLeftAndRightWalkForwardFacingAnotherWay) {
+  const char* data = std::getenv("DEEPSIG_DATA");
+  if (data == nullptr) GTEST_SKIP() << "DEEPSIG_DATA not set; skipping the Bandai heading test";
+  const fs::path dir = fs::path(data) / "bandai/bvh";
+  if (!fs::is_directory(dir)) GTEST_SKIP() << dir << " not found";
+  std::size_t checked = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    double lo = 0.0, hi = 0.0;
+    if (name.rfind("dataset-1_walk_", 0) == 0) lo = -15.0, hi = 15.0;
+    else if (name.rfind("dataset-1_walk-left_", 0) == 0) lo = 50.0, hi = 90.0;
+    else if (name.rfind("dataset-1_walk-right_", 0) == 0) lo = -90.0, hi = -50.0;
+    else continue;
+    const Clip c = read_bvh(entry.path());
+    const Joint& hips = c.skeleton.joint(1);  // below the dummy joint_Root
+    ASSERT_EQ(hips.name, "Hips");
+    const double heading = detail::heading_degrees(local_rotation(hips, c.motion.frame(0)));
+    EXPECT_GE(heading, lo) << name;
+    EXPECT_LE(heading, hi) << name;
+    const Vec3 a = forward_kinematics(c.skeleton, c.motion.frame(0))[1].position;
+    const Vec3 b = forward_kinematics(c.skeleton, c.motion.frame(c.motion.frames() - 1))[1].position;
+    const double travel = std::atan2(b.x - a.x, b.z - a.z) * 180.0 / 3.14159265358979323846;
+    EXPECT_LT(std::abs(travel - heading), 40.0) << name << ": travels at " << travel << ", faces " << heading;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 28u);  // 14 walk, 7 walk-left, 7 walk-right
 }
 
 TEST(Features, RunTimeLayoutGivesTheCompileTimeVelocityWeights) {

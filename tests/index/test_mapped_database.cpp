@@ -382,7 +382,13 @@ TEST(MappedFile, OpenCopyMoveAndErrors) {
   write_bytes(tmp("mapped-empty.bin"), "");
   EXPECT_EQ(deepsig::MappedFile::open(tmp("mapped-empty.bin")).size(), 0u);
   EXPECT_THROW((void)deepsig::MappedFile::open(tmp("does-not-exist.bin")), deepsig::io_error);
-  EXPECT_THROW((void)deepsig::MappedFile::open(DEEPSIG_TEST_TMP_DIR), deepsig::io_error);
+  try {
+    (void)deepsig::MappedFile::open(DEEPSIG_TEST_TMP_DIR);
+    ADD_FAILURE() << "a folder was mapped";
+  } catch (const deepsig::io_error& e) {
+    EXPECT_NE(std::string(e.what()).find(": error: cannot map a folder (deepsig maps regular files only)"), std::string::npos)
+        << e.what();
+  }
   EXPECT_THROW((void)deepsig::map_database(tmp("does-not-exist.dsdb")), deepsig::io_error);
   EXPECT_THROW((void)deepsig::map_database(tmp("mapped-empty.bin")), deepsig::format_error);
 }

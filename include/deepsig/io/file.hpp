@@ -143,6 +143,44 @@ inline std::string file_kind(const std::filesystem::file_status& st) {
   }
 }
 
+#if DEEPSIG_FILE_POSIX
+/// Opens `path` (called `name` in messages) read-only and fstats it into `st`; returns the file
+/// descriptor. Throws io_error when it cannot be opened or is not a regular file ("cannot
+/// <verb> a folder (deepsig <verb>s regular files only)"). O_NONBLOCK: opening a FIFO must not
+/// wait for a writer (it is refused here); it has no effect on a regular file.
+inline int open_regular_file(const std::filesystem::path& path, const std::string& name, const char* verb,
+                             struct stat& st) {
+  int fd = -1;
+  do {
+    fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  } while (fd < 0 && errno == EINTR);
+  if (fd < 0) {
+    const int err = errno;
+    throw io_error(name + ": error: cannot open: " + os_reason(err));
+  }
+  if (::fstat(fd, &st) != 0) {
+    const int err = errno;
+    ::close(fd);
+    throw io_error(name + ": error: cannot open: " + os_reason(err));
+  }
+  if (!S_ISREG(st.st_mode)) {
+    ::close(fd);
+    namespace fs = std::filesystem;
+    const fs::file_type type = S_ISDIR(st.st_mode)    ? fs::file_type::directory
+                               : S_ISCHR(st.st_mode)  ? fs::file_type::character
+                               : S_ISBLK(st.st_mode)  ? fs::file_type::block
+                               : S_ISFIFO(st.st_mode) ? fs::file_type::fifo
+                               : S_ISSOCK(st.st_mode) ? fs::file_type::socket
+                                                      : fs::file_type::unknown;
+    std::string m = name;
+    m.append(": error: cannot ").append(verb).append(" ").append(file_kind(fs::file_status(type)));
+    m.append(" (deepsig ").append(verb).append("s regular files only)");
+    throw io_error(m);
+  }
+  return fd;
+}
+#endif
+
 /// A file of write_files_atomic on its way: its destination, temporary and backup.
 struct PendingFile {
   std::filesystem::path target;
@@ -360,34 +398,8 @@ inline std::string read_file(const std::filesystem::path& path, const ReadOption
     return io_error(m);
   };
 #if DEEPSIG_FILE_POSIX
-  // O_NONBLOCK: opening a FIFO must not wait for a writer (it is refused just below); it has
-  // no effect on the reads of a regular file.
-  int fd = -1;
-  do {
-    fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
-  } while (fd < 0 && errno == EINTR);
-  if (fd < 0) {
-    const int err = errno;
-    throw io_error(name + ": error: cannot open: " + detail::os_reason(err));
-  }
   struct stat st {};
-  if (::fstat(fd, &st) != 0) {
-    const int err = errno;
-    ::close(fd);
-    throw io_error(name + ": error: cannot open: " + detail::os_reason(err));
-  }
-  if (!S_ISREG(st.st_mode)) {
-    ::close(fd);
-    namespace fs = std::filesystem;
-    const fs::file_type type = S_ISDIR(st.st_mode)    ? fs::file_type::directory
-                               : S_ISCHR(st.st_mode)  ? fs::file_type::character
-                               : S_ISBLK(st.st_mode)  ? fs::file_type::block
-                               : S_ISFIFO(st.st_mode) ? fs::file_type::fifo
-                               : S_ISSOCK(st.st_mode) ? fs::file_type::socket
-                                                      : fs::file_type::unknown;
-    throw io_error(name + ": error: cannot read " + detail::file_kind(fs::file_status(type)) +
-                   " (deepsig reads regular files only)");
-  }
+  const int fd = detail::open_regular_file(path, name, "read", st);
   const auto size = static_cast<std::uint64_t>(st.st_size);
   if (size > options.max_bytes || size > (std::numeric_limits<std::size_t>::max)() / 2) {
     ::close(fd);

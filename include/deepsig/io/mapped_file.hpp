@@ -118,25 +118,8 @@ inline MappedFile MappedFile::copy_of(std::string_view bytes) {
 inline MappedFile MappedFile::open(const std::filesystem::path& path) {
 #if DEEPSIG_MMAP_POSIX_
   const std::string name = path.string();
-  int fd = -1;
-  do {
-    fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
-  } while (fd < 0 && errno == EINTR);
-  if (fd < 0) {
-    const int err = errno;
-    throw io_error(name + ": error: cannot open: " + detail::os_reason(err));
-  }
   struct stat st {};
-  if (::fstat(fd, &st) != 0) {
-    const int err = errno;
-    ::close(fd);
-    throw io_error(name + ": error: cannot open: " + detail::os_reason(err));
-  }
-  if (!S_ISREG(st.st_mode)) {
-    ::close(fd);
-    throw io_error(name + ": error: cannot map " + (S_ISDIR(st.st_mode) ? std::string("a folder") : std::string("a file that is not a regular file")) +
-                   " (deepsig maps regular files only)");
-  }
+  const int fd = detail::open_regular_file(path, name, "map", st);
   const auto size = static_cast<std::uint64_t>(st.st_size);
   if (size > (std::numeric_limits<std::size_t>::max)() / 2) {
     ::close(fd);
