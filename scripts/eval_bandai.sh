@@ -18,14 +18,19 @@ awk -F'\t' -v dir="$bandai/" 'NR == 1 { print; next } { n[$2]++; row[NR] = $0; c
   END { for (i = 2; i <= NR; i++) if (n[cls[i]] >= 5) { sub(/^[^\t]*/, dir file[i], row[i]); print row[i] } }' \
   "$bandai/labels.tsv" > "$out/labels5.tsv"
 echo "evaluated: $(( $(wc -l < "$out/labels5.tsv") - 1 )) clips"
-"$deepsig" train "$bandai/bvh" --layout "$out/bandai.layout" -o "$out/bandai.dsm"
+# Training windows of 1 s every 0.27 s: 30:8 frames at these clips' 30 fps are the duration of
+# the default 120:30 at CMU's 120 fps (the default would be 4 s windows here).
+"$deepsig" train "$bandai/bvh" --layout "$out/bandai.layout" --segments windows:30:8 -o "$out/bandai.dsm"
 # Status 2 from train and index: some CMU files were skipped (13_29-13_31 have no ASF in the corpus).
 skipped_ok() { "$@" || [ $? -eq 2 ]; }
 skipped_ok "$deepsig" train "$DEEPSIG_DATA/cmu/amc" -o "$out/cmu_pos.dsm"
+# Clip matching (the deep-match row) over 1 s windows every 0.25 s, the duration of the CMU
+# model's training windows, instead of the automatic segments (0.2-1.3 s on these clips).
+match=(--match-segments windows:1s:0.25s)
 echo "== protocol 1: trained on the Bandai clips"
-"$deepsig" eval retrieval --model "$out/bandai.dsm" --labels "$out/labels5.tsv"
+"$deepsig" eval retrieval --model "$out/bandai.dsm" --labels "$out/labels5.tsv" "${match[@]}"
 echo "== protocol 2: the CMU positions model through the Bandai layout"
-"$deepsig" eval retrieval --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" --labels "$out/labels5.tsv"
+"$deepsig" eval retrieval --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" --labels "$out/labels5.tsv" "${match[@]}"
 skipped_ok "$deepsig" index --model "$out/cmu_pos.dsm" "$DEEPSIG_DATA/cmu/amc" -o "$out/cmu_pos.dsdb"
 # The contents walk, walk-left and walk-right differ only in the direction the actor faces in the
 # room (walk-left turns left, then walks forward), which the features remove: also with the three
@@ -33,9 +38,9 @@ skipped_ok "$deepsig" index --model "$out/cmu_pos.dsm" "$DEEPSIG_DATA/cmu/amc" -
 awk -F'\t' 'BEGIN { OFS = "\t" } NR > 1 && ($2 == "walk-left" || $2 == "walk-right") { $2 = "walk" } { print }' \
   "$out/labels5.tsv" > "$out/labels5_merged.tsv"
 echo "== protocol 1, walk-left and walk-right merged into walk"
-"$deepsig" eval retrieval --model "$out/bandai.dsm" --labels "$out/labels5_merged.tsv"
+"$deepsig" eval retrieval --model "$out/bandai.dsm" --labels "$out/labels5_merged.tsv" "${match[@]}"
 echo "== protocol 2, walk-left and walk-right merged into walk"
-"$deepsig" eval retrieval --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" --labels "$out/labels5_merged.tsv"
+"$deepsig" eval retrieval --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" --labels "$out/labels5_merged.tsv" "${match[@]}"
 # What each retrieved CMU trial is, from the corpus's trial descriptions.
 describe() {
   grep -o '[^/ ]*\.amc' | sed 's/\.amc$//' | while read -r t; do

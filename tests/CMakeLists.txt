@@ -145,6 +145,7 @@ set_tests_properties(consumer_add_subdirectory consumer_find_package PROPERTIES 
 # Broken layouts that must fail to compile with one error naming the offending entry, checked
 # against what GCC and clang print (tests/compile_fail/CMakeLists.txt).
 add_subdirectory(compile_fail)
+add_subdirectory(layout_cpp)
 
 # FAISS reads deepsig's IndexBinaryFlat files (issue 11); tests/faiss/ builds nothing without FAISS.
 add_subdirectory(faiss)

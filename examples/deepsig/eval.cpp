@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <numeric>
 #include <set>
@@ -61,6 +62,76 @@ struct EvalSet {
   std::vector<std::size_t> part_first{0};
 };
 
+// How clip matching (the deep-match row of eval retrieval) cuts each evaluated clip into the
+// parts whose signatures it aligns: the clip's automatic segments (the default), or
+// overlapping windows "windows:LEN:HOP", LEN and HOP in frames of the clip or, with an "s"
+// suffix, in seconds (windows:1s:0.25s: one-second windows every quarter second, the same
+// times at any frame rate). Windows cover the whole clip: the last one ends at its last frame,
+// and a clip shorter than one window is one part.
+struct MatchParts {
+  enum class Kind { automatic, windows } kind = Kind::automatic;
+  double length = 0.0, hop = 0.0;
+  bool seconds = false;
+  std::string text = "auto";
+};
+
+MatchParts parse_match_parts(const std::string& s) {
+  MatchParts p;
+  p.text = s;
+  if (s == "auto") return p;
+  const std::string what = "--match-segments must be auto or windows:LEN:HOP (frames, or seconds with an s suffix: "
+                           "windows:1s:0.25s), got '" + s + "'";
+  if (s.rfind("windows:", 0) != 0) throw usage_error(what);
+  p.kind = MatchParts::Kind::windows;
+  const std::string rest = s.substr(8);
+  const std::size_t colon = rest.find(':');
+  if (colon == std::string::npos) throw usage_error(what);
+  int in_seconds = 0;
+  auto parse = [&](std::string t, double& v) {
+    const bool sec = !t.empty() && t.back() == 's';
+    if (sec) t.pop_back();
+    in_seconds += sec ? 1 : 0;
+    char* end = nullptr;
+    v = t.empty() ? 0.0 : std::strtod(t.c_str(), &end);
+    if (t.empty() || end != t.c_str() + t.size() || !(v > 0.0) || v > 1e6) throw usage_error(what);
+    if (!sec && v != std::floor(v)) throw usage_error(what + " (a frame count is a whole number)");
+  };
+  parse(rest.substr(0, colon), p.length);
+  parse(rest.substr(colon + 1), p.hop);
+  if (in_seconds == 1) throw usage_error(what + " (LEN and HOP both in seconds or both in frames)");
+  p.seconds = in_seconds == 2;
+  return p;
+}
+
+// The parts of `range` (a clip at `fps`) for windows: as above.
+std::vector<deepsig::FrameRange> match_windows(deepsig::FrameRange range, double fps, const MatchParts& p) {
+  const double scale = p.seconds ? fps : 1.0;
+  const auto len = static_cast<std::uint32_t>((std::max)(2.0, std::round(p.length * scale)));
+  const auto hop = static_cast<std::uint32_t>((std::max)(1.0, std::round(p.hop * scale)));
+  const std::uint32_t frames = range.last - range.first + 1;
+  if (frames <= len) return {range};
+  std::vector<deepsig::FrameRange> out;
+  for (std::uint32_t at = 0; at + len <= frames; at += hop) out.push_back({range.first + at, range.first + at + len - 1});
+  if (out.back().last != range.last) out.push_back({range.last + 1 - len, range.last});
+  return out;
+}
+
+// How clip matching compares two clips' part sequences (Hamming distance between parts):
+// "dtw" (the default): DTW over the two whole sequences, divided by the two lengths;
+// "subsequence": open-begin, open-end DTW of the shorter sequence inside the longer one
+// (the better of both directions for equal lengths), divided by the query's length plus the
+// length of the matched run, so a short clip matches the part of a long one that it repeats;
+// "mean-min": for each part the Hamming distance to the nearest part of the other clip,
+// averaged over each clip and the two averages averaged (order-free, not DTW).
+enum class MatchCost { dtw, subsequence, mean_min };
+
+MatchCost parse_match_cost(const std::string& s) {
+  if (s == "dtw") return MatchCost::dtw;
+  if (s == "subsequence") return MatchCost::subsequence;
+  if (s == "mean-min") return MatchCost::mean_min;
+  throw usage_error("--match-cost must be dtw, subsequence or mean-min, got '" + s + "'");
+}
+
 // The frame rate of the "raw frames" of the DTW baseline (see docs/evaluation.md).
 constexpr double kDtwFps = 30.0;
 
@@ -105,7 +176,8 @@ int label_id(EvalSet& set, const std::string& name) {
 }
 
 EvalSet build_eval_set(const fs::path& labels, const deepsig::Model& model, const deepsig::LayoutSpec& layout,
-                       const std::optional<fs::path>& asf, double fps, Progress& progress) {
+                       const std::optional<fs::path>& asf, double fps, Progress& progress,
+                       const MatchParts& match_parts = {}) {
   const std::vector<std::string> cols = tsv_columns(labels);
   deepsig::SegmentTableOptions opt;
   if (!has(cols, "file") && has(cols, "trial")) {
@@ -140,9 +212,16 @@ EvalSet build_eval_set(const fs::path& labels, const deepsig::Model& model, cons
         add_segment(set, fx, layout, model.features(), l.clip.skeleton, m, range);
         set.labels.push_back(label_id(set, r.label));
         set.groups.push_back(static_cast<int>(set.groups.size()));
-        // Its parts: the automatic cuts of the clip that lie inside the range.
+        // Its parts: the automatic cuts of the clip that lie inside the range, or windows.
         std::size_t parts = 0;
+        if (match_parts.kind == MatchParts::Kind::windows) {
+          for (const deepsig::FrameRange& c : match_windows(range, m.fps(), match_parts)) {
+            fx.extract(m, c, set.parts.add_row());
+            ++parts;
+          }
+        }
         for (const deepsig::FrameRange& c : cuts) {
+          if (match_parts.kind != MatchParts::Kind::automatic) break;
           if (c.first < range.first || c.last > range.last) continue;
           fx.extract(m, c, set.parts.add_row());
           ++parts;
@@ -254,9 +333,14 @@ int eval_retrieval(const Args& a) {
   Progress progress;
   const std::optional<fs::path> asf = a.value("asf") ? std::optional<fs::path>(*a.value("asf")) : std::nullopt;
   const deepsig::LayoutSpec layout = input_layout(a, model);  // read once: the set and the --fit data
-  const EvalSet set = build_eval_set(*labels, model, layout, asf, fps, progress);
+  const MatchParts match_parts = parse_match_parts(a.value_or("match-segments", "auto"));
+  const MatchCost match_cost = parse_match_cost(a.value_or("match-cost", "dtw"));
+  const EvalSet set = build_eval_set(*labels, model, layout, asf, fps, progress, match_parts);
   const std::size_t n = set.features.rows();
   if (n < 2) throw input_error(*labels + ": fewer than two segments to evaluate");
+  if ((a.value("match-segments") || a.value("match-cost")) && set.part_first.size() != n + 1)
+    throw usage_error("--match-segments and --match-cost apply to clip matching, which needs each clip one segment "
+                      "(a table without start_frame and end_frame)");
   const auto views = set.features.views();
 
   // Baselines are fitted on --fit DATA (auto segments) when given, else on the evaluated set.
@@ -286,9 +370,10 @@ int eval_retrieval(const Args& a) {
                                            set.groups, threads);
   });
   if (set.part_first.size() == n + 1) {
-    // Clip matching (index/match.hpp): each evaluated clip is the sequence of its automatic
-    // segments' signatures; two clips compare by DTW over them with the Hamming distance as
-    // the cell cost, divided by the two lengths as the dtw baseline does.
+    // Clip matching (index/match.hpp): each evaluated clip is the sequence of its parts'
+    // signatures (its automatic segments, or windows with --match-segments); two clips compare
+    // by DTW over them with the Hamming distance as the cell cost, divided by the two lengths
+    // as the dtw baseline does (or as --match-cost says: MatchCost above).
     timed("deep-match", [&] {
       const std::size_t words = model.words_per_signature();
       std::vector<std::uint32_t> w(set.parts.rows() * words);
@@ -298,6 +383,32 @@ int eval_retrieval(const Args& a) {
         const std::size_t a0 = set.part_first[i], b0 = set.part_first[j];
         const std::size_t na = set.part_first[i + 1] - a0, nb = set.part_first[j + 1] - b0;
         auto cost = [&](std::size_t x, std::size_t y) { return hamming(a0 + x, b0 + y); };
+        switch (match_cost) {
+          case MatchCost::dtw: break;
+          case MatchCost::subsequence: {
+            // The shorter sequence (q) inside the longer (t).
+            auto inside = [&](std::size_t q0, std::size_t nq, std::size_t t0, std::size_t nt) {
+              const deepsig::SubsequenceMatch mm = deepsig::dtw_subsequence(
+                  nq, nt, [&](std::size_t x, std::size_t y) { return hamming(q0 + x, t0 + y); });
+              return mm.cost / static_cast<double>(nq + mm.end - mm.begin + 1);
+            };
+            if (na < nb) return inside(a0, na, b0, nb);
+            if (nb < na) return inside(b0, nb, a0, na);
+            return (std::min)(inside(a0, na, b0, nb), inside(b0, nb, a0, na));
+          }
+          case MatchCost::mean_min: {
+            auto mean_min = [&](std::size_t p0, std::size_t np, std::size_t q0, std::size_t nq) {
+              double sum = 0.0;
+              for (std::size_t x = 0; x < np; ++x) {
+                double best = std::numeric_limits<double>::infinity();
+                for (std::size_t y = 0; y < nq; ++y) best = (std::min)(best, hamming(p0 + x, q0 + y));
+                sum += best;
+              }
+              return sum / static_cast<double>(np);
+            };
+            return 0.5 * (mean_min(a0, na, b0, nb) + mean_min(b0, nb, a0, na));
+          }
+        }
         return deepsig::dtw(na, nb, cost).cost / static_cast<double>(na + nb);
       });
       return deepsig::evaluate_leave_one_out(n, std::span<const double>(d), set.labels, set.groups, threads);
@@ -330,16 +441,25 @@ int eval_retrieval(const Args& a) {
   timed("random", [&] {
     return deepsig::evaluate_leave_one_out(n, deepsig::random_distance(seed), set.labels, set.groups, threads);
   });
+  const bool matched = set.part_first.size() == n + 1;
+  const std::string match_cost_name = a.value_or("match-cost", "dtw");
   progress.done("eval: " + std::to_string(n) + " segments of " + std::to_string(set.clips) + " clips, " +
                 std::to_string(set.label_names.size()) + " labels (" + set.protocol + "); baselines fitted on " +
-                fitted_on);
+                fitted_on +
+                (matched ? "; clip matching over " + std::to_string(set.parts.rows()) + " parts (" + match_parts.text +
+                               " segments, " + match_cost_name + ")"
+                         : ""));
 
   if (json) {
     std::printf("{\"labels\": %s, \"model\": %s, \"features\": \"%s\", \"segments\": %zu, \"classes\": %zu, "
-                "\"protocol\": %s, \"methods\": [",
+                "\"protocol\": %s, ",
                 json_string(*labels).c_str(), json_string(*model_path).c_str(),
                 std::string(deepsig::feature_kind_name(model.features().kind)).c_str(), n, set.label_names.size(),
                 json_string(set.protocol).c_str());
+    if (matched)
+      std::printf("\"match_segments\": %s, \"match_cost\": %s, \"match_parts\": %zu, ", json_string(match_parts.text).c_str(),
+                  json_string(match_cost_name).c_str(), set.parts.rows());
+    std::printf("\"methods\": [");
     for (std::size_t i = 0; i < methods.size(); ++i) {
       const auto& m = methods[i];
       std::printf("%s{\"name\": \"%s\", \"p_at_1\": %.6f, \"p_at_7\": %.6f, \"map\": %.6f, \"queries\": %zu, "

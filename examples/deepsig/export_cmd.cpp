@@ -53,7 +53,9 @@ int cmd_export(const Args& a_in) {
   if (!faiss && !npy) throw usage_error("export needs --faiss OUT.index or --npy PREFIX (or both)");
   if (a.positional.size() != 1) throw usage_error("export needs exactly one DB.dsdb");
   const fs::path db_path = a.positional.front();
-  const deepsig::MotionDatabase db = deepsig::load_database(db_path);
+  // Mapped (a format-1 file is loaded): the export streams the signatures out of the mapping.
+  // The checksum is not verified; `deepsig info --verify DB` does that.
+  const deepsig::MotionDatabase db = deepsig::map_database(db_path);
   const std::size_t code_size = deepsig::code_size_of(db);
   const std::size_t bits = db.channels() * db.bits_per_channel();
   std::string what = std::to_string(db.size()) + " codes of " + std::to_string(code_size) + " bytes (" + shape_of(db);
@@ -93,7 +95,7 @@ int cmd_import(const Args& a_in) {
   const std::string source = faiss ? *faiss : deepsig::npy_export_paths(*npy).codes.string();
   const deepsig::BinaryCodes codes = faiss ? deepsig::load_faiss_binary_flat(*faiss) : deepsig::load_npy_export(*npy);
   deepsig::MotionDatabase db = [&] {
-    if (like) return deepsig::database_with_codes(deepsig::load_database(*like), codes, source);
+    if (like) return deepsig::database_with_codes(deepsig::map_database(*like), codes, source);
     const auto [c, b] = shape ? *shape : deepsig::default_shape(codes.code_size, source);
     return deepsig::database_from_codes(codes, c, b, faiss ? *faiss : *npy, fps, source);
   }();

@@ -49,6 +49,7 @@ constexpr const char* kUsage =
     "                     [--whole [--band N]] [--exclude-self] [--segments auto|clip|windows:L:H] [--json]\n"
     "                     [--html PAGE.html]\n"
     "       deepsig eval retrieval --model MODEL --labels LABELS.tsv [--fit DATA [--segments SPEC]] [--json]\n"
+    "                     [--match-segments auto|windows:LEN:HOP] [--match-cost dtw|subsequence|mean-min]\n"
     "       deepsig eval correlation --model MODEL DATA... [--count 2000] [--seed S] [--json] [--svg PATH]\n"
     "       deepsig eval match --model MODEL --labels LABELS.tsv [--min-segments 2 | --query-segments L]\n"
     "                     [--json]\n"
@@ -157,7 +158,8 @@ int main(int argc, char** argv) {
     if (command == "eval") {
       a = cli::parse_args(argc, argv, 2,
                           {"model", "labels", "fit", "segments", "count", "seed", "threads", "asf", "fps", "min-segments", "svg",
-                           "query-segments", "db", "channel", "blend", "band", "limit", "donors", "shortlist", "layout"},
+                           "query-segments", "db", "channel", "blend", "band", "limit", "donors", "shortlist", "layout",
+                           "match-segments", "match-cost"},
                           {"json"});
       return cli::cmd_eval(a);
     }

@@ -35,7 +35,8 @@ int cmd_match(const Args& a) {
   const bool json = a.flag("json");
 
   const deepsig::Model model = deepsig::read_model(*model_path);
-  const deepsig::MotionDatabase db = deepsig::load_database(*db_path);
+  // Mapped, as in query (query.cpp): match reads every signature once, but never parses them up front.
+  const deepsig::MotionDatabase db = deepsig::map_database(*db_path);
   check_database_model(db, model, *db_path, *model_path);
   deepsig::MatchOptions opt;
   opt.k = a.count("k", 5, 1, 1000000);

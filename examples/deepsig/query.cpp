@@ -67,6 +67,19 @@ const deepsig::Clip& database_clip(const deepsig::MotionDatabase& db, std::uint3
     throw input_error(purpose + ": " + info.path + " has " + std::to_string(l.clip.motion.frames()) +
                       " frames, the database indexed " + std::to_string(info.frames) + " (changed since indexing?)");
   }
+  // A mapped database (map_database) has not had its per-segment contents checked: a damaged
+  // file can hold a frame range outside its clip. Callers cut the clip at these ranges, so they
+  // are checked here, once per clip, O(segments of the clip).
+  const auto [first, count] = db.clip_segments(id);
+  for (std::uint32_t s = first; s < first + count; ++s) {
+    const deepsig::SegmentInfo seg = db.segment(s);
+    if (seg.first > seg.last || seg.last >= info.frames) {
+      throw input_error(purpose + ": segment " + std::to_string(s) + " of the database has frames " +
+                        std::to_string(seg.first + 1) + "-" + std::to_string(seg.last + 1) + ", outside its clip " +
+                        info.path + " (frames 1-" + std::to_string(info.frames) +
+                        "; the database file is damaged: deepsig info --verify checks it)");
+    }
+  }
   return clips.emplace(id, std::move(l.clip)).first->second;
 }
 
@@ -153,7 +166,10 @@ int cmd_query(const Args& a) {
   const std::size_t k = a.count("k", 7, 1, 1000000);
 
   const deepsig::Model model = deepsig::read_model(*model_path);
-  const deepsig::MotionDatabase db = deepsig::load_database(*db_path);
+  // Mapped, not loaded: the query pages in what it touches (a format-1 file is loaded). The
+  // checksum is not verified (`info --verify` does); a damaged header or a truncated file is
+  // still a format_error, and database_clip checks the frame ranges it uses.
+  const deepsig::MotionDatabase db = deepsig::map_database(*db_path);
   check_database_model(db, model, *db_path, *model_path);
   const deepsig::QueryOptions q = parse_distance_options(a, model);
   const bool use_radius = a.value("radius").has_value();

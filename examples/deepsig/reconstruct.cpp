@@ -152,7 +152,8 @@ int cmd_reconstruct(const Args& a) {
   const bool json = a.flag("json");
 
   const deepsig::Model model = deepsig::read_model(*model_path);
-  const deepsig::MotionDatabase db = deepsig::load_database(*db_path);
+  // Mapped, as in query (query.cpp); the donors' frame ranges are checked by database_clip.
+  const deepsig::MotionDatabase db = deepsig::map_database(*db_path);
   check_database_model(db, model, *db_path, *model_path);
   const std::size_t channel = channel_index(model, *channel_name);
   const std::string method = parse_method(a, model, *model_path);
@@ -288,7 +289,8 @@ int eval_reconstruction(const Args& a, const std::vector<std::string>& data) {
   if (data.empty()) throw usage_error("eval reconstruction needs held-out DATA (clips in neither the database nor training)");
   const bool json = a.flag("json");
   const deepsig::Model model = deepsig::read_model(*model_path);
-  const deepsig::MotionDatabase db = deepsig::load_database(*db_path);
+  // Mapped, as in query (query.cpp); the donors' frame ranges are checked by database_clip.
+  const deepsig::MotionDatabase db = deepsig::map_database(*db_path);
   check_database_model(db, model, *db_path, *model_path);
   if (!model.has_denoiser()) {
     throw input_error(*model_path + " has no denoiser (the top RBM); train it with this version of deepsig");
@@ -340,9 +342,9 @@ int eval_reconstruction(const Args& a, const std::vector<std::string>& data) {
   for (std::size_t clip = 0; clip < db.clip_count(); ++clip) {
     const deepsig::DonorClip e = clips.donor(static_cast<std::uint32_t>(clip));
     deepsig::FeatureExtractor fx(model.layout(), model.features(), *e.skeleton);
-    const auto [first, end] = db.clip_segments(clip);
+    const auto [first, count] = db.clip_segments(clip);  // the first id and the number of segments
     std::vector<deepsig::FrameRange> ranges;
-    for (std::uint32_t s = first; s < end; ++s) ranges.push_back({db.segment(s).first, db.segment(s).last});
+    for (std::uint32_t s = first; s < first + count; ++s) ranges.push_back({db.segment(s).first, db.segment(s).last});
     deepsig::FeatureSet set(fx.input_sizes());
     fx.extract_all(*e.motion, ranges, set);
     db_features.push_back(std::move(set));

@@ -190,6 +190,41 @@ TEST(ReconstructCli, EvaluationRefusesDatabaseClipsAndReportsEveryMethod) {
   EXPECT_LT(best, removed) << "every repair is worse than leaving the arm at zero:\n" << r.out;
 }
 
+// Every baseline searches every database clip: a copy of the held-out clip, indexed as the
+// LAST clip of the database (its first segment id is larger than its segment count), is its
+// exact donor, so an exact search repairs the arm to within rounding. (Until session 8
+// the Euclidean-features baseline searched only segment ids below each clip's segment count
+// and missed the twin.)
+TEST(ReconstructCli, EvaluationBaselinesSearchEveryDatabaseClip) {
+  const TrainedSample& t = trained();
+  const fs::path twin_dir = t.dir / "twin";
+  fs::create_directories(twin_dir / "amc");
+  fs::create_directories(twin_dir / "asf");
+  fs::copy_file(kCmu / "amc" / "16_15.amc", twin_dir / "amc" / "16_99.amc", fs::copy_options::overwrite_existing);
+  fs::copy_file(kCmu / "asf" / "16.asf", twin_dir / "asf" / "16.asf", fs::copy_options::overwrite_existing);
+  std::string rest;
+  for (const char* f : {"02_01", "02_03", "02_04", "09_06", "14_14", "49_06"}) {
+    std::string file = "cmu/amc/";
+    file.append(f).append(".amc");
+    rest.append(" ").append(sample(file));
+  }
+  rest.append(" ").append(quoted(twin_dir / "amc" / "16_99.amc"));
+  const std::string db = quoted(t.dir / "twin.dsdb");
+  CliResult r = run_cli("index --model " + t.model + rest + " -o " + db, t.dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = run_cli("eval reconstruction --model " + t.model + " --db " + db + " " + sample("cmu/amc/16_15.amc") +
+                  " --channel left_arm --donors 1 --json",
+              t.dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::size_t arm = r.out.find("{\"channel\": \"left_arm\"");
+  ASSERT_NE(arm, std::string::npos) << r.out;
+  // The Euclidean search is exact: the twin's healthy features are at distance 0. (The
+  // signature methods of the small sample model tie the twin with other segments.)
+  const double e = json_value(r.out, "error_degrees", r.out.find("{\"method\": \"features\"", arm));
+  EXPECT_LT(e, 0.01) << "the features baseline did not find the twin clip:\n" << r.out;
+  EXPECT_GT(json_value(r.out, "error_degrees", r.out.find("{\"method\": \"removed\"", arm)), 1.0) << r.out;
+}
+
 // The shared corpus: every 5th CMU clip (sorted by name) held out, a database of the first 20
 // of the others, the left arm only. Skips plainly without DEEPSIG_DATA.
 TEST(ReconstructCli, HeldOutCorpusClipsBeatRemovingTheArm) {

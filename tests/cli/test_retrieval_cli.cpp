@@ -213,6 +213,53 @@ TEST(RetrievalCli, EvalRetrievalClipMatchingFindsTheTwin) {
   EXPECT_EQ(number_after(r.out, "\"queries\": ", at), 6.0) << r.out;
 }
 
+// --match-segments windows:LEN:HOP cuts each clip into overlapping windows for clip matching,
+// in seconds or frames, the last window ending at the clip's last frame. At 120 fps,
+// windows:1s:0.25s are 120 frames every 30: 02_01 (343 frames) gets 8 + the tail window,
+// 09_06 (141) 1 + the tail, 16_15 (471) 12 + the tail, so the six rows have 2 x 24 parts;
+// windows:2s:1s gives 2, 1 (the clip is shorter than a window: one part) and 3. Each
+// --match-cost still finds the twin at distance 0.
+TEST(RetrievalCli, EvalRetrievalClipMatchingOverWindows) {
+  const Trained& t = trained();
+  {
+    std::ofstream labels(t.dir / "twins_windows.tsv");
+    const fs::path amc = fs::path(DEEPSIG_SAMPLE_DIR) / "cmu/amc";
+    labels << "file\tclass\n";
+    for (const char* clip : {"02_01", "09_06", "16_15"}) {
+      for (int twice = 0; twice < 2; ++twice) labels << (amc / (std::string(clip) + ".amc")).string() << "\t" << clip << "\n";
+    }
+  }
+  const std::string base = "eval retrieval --model " + t.model + " --labels " + quoted(t.dir / "twins_windows.tsv") + " --json";
+  struct Case {
+    std::string args;
+    double parts;
+  };
+  for (const Case& c : {Case{"--match-segments windows:1s:0.25s", 48.0}, Case{"--match-segments windows:120:30", 48.0},
+                        Case{"--match-segments windows:2s:1s", 12.0},
+                        Case{"--match-segments windows:1s:0.25s --match-cost subsequence", 48.0},
+                        Case{"--match-segments windows:1s:0.25s --match-cost mean-min", 48.0}}) {
+    const CliResult r = run_cli(base + " " + c.args, t.dir);
+    ASSERT_EQ(r.status, 0) << c.args << "\n" << r.err;
+    EXPECT_EQ(number_after(r.out, "\"match_parts\": "), c.parts) << c.args << "\n" << r.out;
+    const std::size_t at = r.out.find("{\"name\": \"deep-match\", \"p_at_1\": ");
+    ASSERT_NE(at, std::string::npos) << r.out;
+    EXPECT_EQ(number_after(r.out, "\"p_at_1\": ", at), 1.0) << c.args << "\n" << r.out;
+  }
+  // Without the option: the automatic segments, as before.
+  const CliResult a = run_cli(base, t.dir);
+  ASSERT_EQ(a.status, 0) << a.err;
+  EXPECT_NE(a.out.find("\"match_segments\": \"auto\", \"match_cost\": \"dtw\", "), std::string::npos) << a.out;
+  // Malformed values are usage errors (status 1) that say what is expected.
+  for (const char* bad : {"--match-segments windows:1s:30", "--match-segments windows:0s:1s", "--match-segments windows:1.5:1",
+                          "--match-segments clip", "--match-cost euclid"}) {
+    const CliResult r = run_cli(base + " " + bad, t.dir);
+    EXPECT_EQ(r.status, 1) << bad << "\n" << r.err;
+    EXPECT_NE(r.err.find(std::string(bad).find("cost") != std::string::npos ? "--match-cost must be" : "--match-segments must be"),
+              std::string::npos)
+        << bad << "\n" << r.err;
+  }
+}
+
 TEST(RetrievalCli, TheSharedCorpusEndToEnd) {
   const char* data = std::getenv("DEEPSIG_DATA");
   if (data == nullptr) GTEST_SKIP() << "DEEPSIG_DATA is not set: the shared corpus run is skipped";

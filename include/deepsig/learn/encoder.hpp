@@ -101,9 +101,17 @@ class MultiChannelEncoder {
   /// every channel at the end of its current epoch. Transactional: every channel is trained in
   /// a copy, and the encoder (parameters, options(), trained()) changes only when all of them
   /// finished; when the callback stops training (report.stopped) or training throws, the
-  /// encoder is left exactly as it was. Allocates a standardized copy of each channel and a
-  /// copy of the parameters.
+  /// encoder is left exactly as it was. Allocates a copy of the parameters and, within
+  /// options.layers.layer_cache_bytes, the upper layers' inputs; the data is not copied.
   EncoderTrainReport train(const ChannelInputs& data, const EncoderTrainOptions& options,
+                           const ProgressCallback& progress = {});
+  /// One row source per channel (learn/row_source.hpp), each input_size(c) wide with the same
+  /// row count.
+  using ChannelSources = std::array<RowSource*, kChannels>;
+  /// The same reading each channel's rows from its source a mini-batch or a chunk at a time:
+  /// no copy of the data (see Model::train). Same rows, same bits. With options.threads > 1
+  /// the sources must be distinct objects (training_error otherwise).
+  EncoderTrainReport train(const ChannelSources& data, const EncoderTrainOptions& options,
                            const ProgressCallback& progress = {});
 
   /// Signatures of many segments: out[r] for row r of every channel view. Shapes are checked in

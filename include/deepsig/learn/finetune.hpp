@@ -108,6 +108,10 @@ using FinetuneProgress = std::function<bool(std::uint32_t epoch, double loss)>;
 /// buffers (batch_size rows per layer) once, before the first epoch.
 FinetuneReport finetune_autoencoder(RbmStack& stack, MatrixView<const float> data, const FinetuneOptions& options,
                                     Rng& rng, const FinetuneProgress& progress = {});
+/// The same reading the rows from `data` a mini-batch or a chunk at a time
+/// (learn/row_source.hpp): no copy of the data set. Same rows, same bits.
+FinetuneReport finetune_autoencoder(RbmStack& stack, RowSource& data, const FinetuneOptions& options, Rng& rng,
+                                    const FinetuneProgress& progress = {});
 
 DEEPSIG_END_NAMESPACE
 

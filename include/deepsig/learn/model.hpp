@@ -132,6 +132,15 @@ class Model {
   /// do not change).
   EncoderTrainReport train(std::span<const MatrixView<const float>> data, const EncoderTrainOptions& options,
                            const ProgressCallback& progress = {});
+  /// The same reading each channel's rows from its own source (learn/row_source.hpp), a
+  /// mini-batch or a chunk at a time: data[c] gives channel c's rows (input_size(c) wide, the
+  /// same row count for every channel), and no copy of the data is made. The standardizer is
+  /// fit in two passes over the source, the Gaussian layer standardizes each batch as it reads
+  /// it, and the upper layers' inputs are cached within options.layers.layer_cache_bytes per
+  /// channel, else recomputed per batch. Same rows, same model bits as the MatrixView overload.
+  /// With options.threads > 1 channels train in parallel: the sources must be distinct objects.
+  EncoderTrainReport train(std::span<RowSource* const> data, const EncoderTrainOptions& options,
+                           const ProgressCallback& progress = {});
 
   /// Signatures of n segments: inputs[c] is n x input_size(c) (throws shape_error, a
   /// deepsig::error, on any shape mismatch, in every build, before anything is written), out has

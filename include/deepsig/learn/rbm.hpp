@@ -41,6 +41,7 @@
 
 #include "deepsig/config.hpp"
 #include "deepsig/error.hpp"
+#include "deepsig/learn/row_source.hpp"
 #include "deepsig/learn/units.hpp"
 #include "deepsig/math/gemm.hpp"
 #include "deepsig/math/matrix.hpp"
@@ -194,6 +195,10 @@ class Rbm {
   /// wrong width, or if training diverges (a non-finite value, or max |w| > divergence_bound),
   /// naming `info` and the epoch. Allocates the workspace and gradients once.
   std::vector<EpochStats> train(MatrixView<const float> data, const RbmTrainOptions& options, Rng& rng,
+                                const LayerInfo& info = {}, const ProgressCallback& progress = {});
+  /// The same reading the rows from `data` a mini-batch at a time (learn/row_source.hpp):
+  /// memory O(batch_size x visible) whatever data.rows() is. Same data, same bits.
+  std::vector<EpochStats> train(RowSource& data, const RbmTrainOptions& options, Rng& rng,
                                 const LayerInfo& info = {}, const ProgressCallback& progress = {});
 
   /// Largest |w| (0 for an empty model); NaN if any weight or bias is NaN.

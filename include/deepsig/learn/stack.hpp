@@ -22,6 +22,8 @@
 #include <array>
 #include <concepts>
 #include <cstddef>
+#include <memory>
+#include <type_traits>
 #include <span>
 #include <string>
 #include <string_view>
@@ -31,6 +33,7 @@
 #include "deepsig/config.hpp"
 #include "deepsig/error.hpp"
 #include "deepsig/learn/rbm.hpp"
+#include "deepsig/learn/row_source.hpp"
 #include "deepsig/math/matrix.hpp"
 #include "deepsig/math/random.hpp"
 
@@ -74,7 +77,17 @@ static_assert(LayerSizeList<PaperLayers>);
 struct StackTrainOptions {
   RbmTrainOptions gaussian;
   RbmTrainOptions bernoulli;
-  friend bool operator==(const StackTrainOptions&, const StackTrainOptions&) = default;
+  /// Memory budget, in bytes, for keeping an upper layer's input (rows x the hidden size below,
+  /// as float) in memory while the layer trains. Over it, every mini-batch is read from the
+  /// data and propagated through the layers below again (about one forward product per layer
+  /// below and batch: slower, but the memory no longer grows with the rows). The model is the
+  /// same bits either way (tested), so this is an execution setting like `threads`: model files
+  /// do not store it and operator== ignores it. Default 256 MiB: a cache up to 335,000 rows at
+  /// the paper's 200 units. 0 streams every upper layer; SIZE_MAX caches every one.
+  std::size_t layer_cache_bytes = std::size_t{256} << 20;
+  friend bool operator==(const StackTrainOptions& a, const StackTrainOptions& b) {
+    return a.gaussian == b.gaussian && a.bernoulli == b.bernoulli;
+  }
 };
 
 /// What a stack's train() reports.
@@ -127,10 +140,16 @@ class RbmStack {
   /// exactly as it was (never new lower layers under old upper ones); `rng` has advanced either
   /// way. `channel` and `name` label the epochs and error messages. Throws training_error
   /// (shape, divergence: "channel 'torso' layer 2 (bernoulli 128-64) diverged in epoch 7: ...").
-  /// Allocates the copy and each layer's output for all rows (rows x hidden floats).
+  /// Allocates the copy of the stack, and the inputs of the upper layers (rows x hidden floats)
+  /// where options.layer_cache_bytes allows; above it they are recomputed per mini-batch.
   StackTrainReport train(MatrixView<const float> data, const StackTrainOptions& options, Rng& rng,
                          std::size_t channel = 0, std::string_view name = "stack",
                          const ProgressCallback& progress = {});
+  /// The same reading the rows from `data` a mini-batch or a chunk at a time
+  /// (learn/row_source.hpp). With layer_cache_bytes = 0 the memory is O(batch x widest layer)
+  /// whatever data.rows() is. Same rows, same bits as the MatrixView overload.
+  StackTrainReport train(RowSource& data, const StackTrainOptions& options, Rng& rng, std::size_t channel = 0,
+                         std::string_view name = "stack", const ProgressCallback& progress = {});
 
   /// out = top-layer probabilities of every input row (input: n x input_size(), out: n x top_size();
   /// shape_error otherwise), mean-field through the layers. Uses `work` (resized on first use,
@@ -139,8 +158,11 @@ class RbmStack {
 
   friend bool operator==(const RbmStack&, const RbmStack&) = default;
 
+  /// Rows per chunk when train() computes a cached layer input.
+  static constexpr std::size_t kCacheChunk = 4096;
+
  private:
-  StackTrainReport train_in_place(MatrixView<const float> data, const StackTrainOptions& options, Rng& rng,
+  StackTrainReport train_in_place(RowSource& data, const StackTrainOptions& options, Rng& rng,
                                   std::size_t channel, std::string_view name, const ProgressCallback& progress);
 
   GaussianRbm bottom_;
@@ -173,6 +195,12 @@ inline RbmStack::RbmStack(std::size_t input_size, std::span<const std::size_t> h
 
 inline StackTrainReport RbmStack::train(MatrixView<const float> data, const StackTrainOptions& options, Rng& rng,
                                         std::size_t channel, std::string_view name, const ProgressCallback& progress) {
+  MatrixRowSource source(data);
+  return train(source, options, rng, channel, name, progress);
+}
+
+inline StackTrainReport RbmStack::train(RowSource& data, const StackTrainOptions& options, Rng& rng,
+                                        std::size_t channel, std::string_view name, const ProgressCallback& progress) {
   if (data.cols() != input_size()) {
     throw training_error(std::string(name) + ": training data has " + std::to_string(data.cols()) +
                          " columns, the stack expects " + std::to_string(input_size()));
@@ -183,8 +211,42 @@ inline StackTrainReport RbmStack::train(MatrixView<const float> data, const Stac
   return report;
 }
 
-inline StackTrainReport RbmStack::train_in_place(MatrixView<const float> data, const StackTrainOptions& options,
-                                                 Rng& rng, std::size_t channel, std::string_view name,
+namespace detail {
+
+// The rows of `below` put through one trained layer: out = P(h | row). What an upper layer
+// trains on when its input is not cached. Buffers grow to the largest request and are reused.
+template <class R>
+class PropagatedRowSource final : public RowSource {
+ public:
+  // `threads`: GEMM threads for read() (chunks), not for gather() (mini-batches are too small).
+  PropagatedRowSource(RowSource& below, const R& layer, unsigned threads = 1)
+      : below_(below), layer_(layer), threads_(threads) {}
+  [[nodiscard]] std::size_t rows() const noexcept override { return below_.rows(); }
+  [[nodiscard]] std::size_t cols() const noexcept override { return layer_.hidden(); }
+  void gather(std::span<const std::uint32_t> rows, MatrixView<float> out) override {
+    below_.gather(rows, input(rows.size()));
+    layer_.hidden_probabilities(input(rows.size()), out);
+  }
+  void read(std::size_t first, MatrixView<float> out) override {
+    below_.read(first, input(out.rows()));
+    layer_.hidden_probabilities(input(out.rows()), out, threads_);
+  }
+
+ private:
+  MatrixView<float> input(std::size_t n) {
+    if (buf_.rows() < n) buf_.resize(n, below_.cols());
+    return buf_.view().rows_range(0, n);
+  }
+  RowSource& below_;
+  const R& layer_;
+  unsigned threads_;
+  Matrix<float> buf_;
+};
+
+}  // namespace detail
+
+inline StackTrainReport RbmStack::train_in_place(RowSource& data, const StackTrainOptions& options, Rng& rng,
+                                                 std::size_t channel, std::string_view name,
                                                  const ProgressCallback& progress) {
   StackTrainReport report;
   auto wrapped = [&](const EpochStats& s) {
@@ -205,20 +267,42 @@ inline StackTrainReport RbmStack::train_in_place(MatrixView<const float> data, c
   (void)bottom_.train(data, options.gaussian, rng, {where, channel, 0}, wrapped);
   if (report.stopped) return report;
 
-  // Each layer's probabilities are the next layer's data.
-  Matrix<float> below(data.rows(), bottom_.hidden());
-  bottom_.hidden_probabilities(data, below.view(), options.gaussian.threads);
+  // Each layer's probabilities are the next layer's data: cached as a matrix when it fits the
+  // budget (computed chunk by chunk from the source below), else recomputed per mini-batch
+  // through a chain of PropagatedRowSources. Both give the same bits: every row's product is
+  // the same whatever rows share its GEMM (math/gemm.hpp: fixed summation order per element).
+  const std::size_t n = data.rows();
+  std::vector<std::unique_ptr<RowSource>> chain;  // sources above `data`, bottom to top
+  Matrix<float> cache;                            // the cached input of the current layer, if any
+  RowSource* below = &data;
+  auto next_input = [&](const auto& layer, unsigned threads) {
+    const std::size_t width = layer.hidden();
+    const bool fits = width != 0 && n <= options.layer_cache_bytes / sizeof(float) / width;
+    auto through = std::make_unique<detail::PropagatedRowSource<std::decay_t<decltype(layer)>>>(*below, layer, threads);
+    if (!fits) {
+      chain.push_back(std::move(through));
+      below = chain.back().get();
+      return;
+    }
+    Matrix<float> next(n, width);
+    for (std::size_t first = 0; first < n; first += kCacheChunk) {
+      const std::size_t count = (std::min)(kCacheChunk, n - first);
+      through->read(first, next.view().rows_range(first, count));
+    }
+    through.reset();
+    chain.clear();  // everything below the new cache is no longer read
+    cache = std::move(next);
+    chain.push_back(std::make_unique<MatrixRowSource>(cache.view()));
+    below = chain.back().get();
+  };
+  next_input(bottom_, options.gaussian.threads);
   for (std::size_t l = 1; l < layer_count(); ++l) {
     BernoulliRbm& r = upper_[l - 1];
     where = label(l, BernoulliUnits::name, r.visible(), r.hidden());
     r.initialize(rng, options.bernoulli.init_stddev);
-    (void)r.train(below.view(), options.bernoulli, rng, {where, channel, l}, wrapped);
+    (void)r.train(*below, options.bernoulli, rng, {where, channel, l}, wrapped);
     if (report.stopped) return report;
-    if (l + 1 < layer_count()) {
-      Matrix<float> above(data.rows(), r.hidden());
-      r.hidden_probabilities(below.view(), above.view(), options.bernoulli.threads);
-      below = std::move(above);
-    }
+    if (l + 1 < layer_count()) next_input(r, options.bernoulli.threads);
   }
   return report;
 }

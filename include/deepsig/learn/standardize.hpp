@@ -20,6 +20,7 @@
 
 #include "deepsig/config.hpp"
 #include "deepsig/error.hpp"
+#include "deepsig/learn/row_source.hpp"
 #include "deepsig/math/matrix.hpp"
 
 DEEPSIG_BEGIN_NAMESPACE
@@ -37,6 +38,10 @@ class Standardizer {
   /// in double precision. Throws training_error naming the row and column if a value is NaN or
   /// infinite, or if data has no rows. O(rows * cols); allocates the two statistic vectors.
   void fit(MatrixView<const float> data);
+  /// The same reading `data` twice in chunks of kFitChunk rows, in order (the same sums: the
+  /// same statistics as fitting the whole matrix). Memory: one chunk.
+  void fit(RowSource& data);
+  static constexpr std::size_t kFitChunk = 1024;
 
   /// In place: x = (x - mean) / std for every row. cols must equal size() (shape_error).
   void apply(MatrixView<float> data) const;
@@ -81,33 +86,46 @@ inline Standardizer::Standardizer(std::vector<float> mean, std::vector<float> st
 }
 
 inline void Standardizer::fit(MatrixView<const float> data) {
+  MatrixRowSource source(data);
+  fit(source);
+}
+
+inline void Standardizer::fit(RowSource& data) {
   const std::size_t n = data.rows(), d = data.cols();
   if (n == 0) throw training_error("standardizer: no training rows");
   std::vector<double> sum(d, 0.0), lo(d), hi(d);
-  for (std::size_t c = 0; c < d; ++c) lo[c] = hi[c] = data(0, c);
-  for (std::size_t r = 0; r < n; ++r) {
-    const auto row = data.row(r);
-    for (std::size_t c = 0; c < d; ++c) {
-      const float x = row[c];
-      if (!std::isfinite(x)) {
-        throw training_error("standardizer: value at row " + std::to_string(r) + ", column " +
-                             std::to_string(c) + " is not finite");
-      }
-      sum[c] += x;
-      lo[c] = x < lo[c] ? x : lo[c];
-      hi[c] = x > hi[c] ? x : hi[c];
+  bool first_row = true;
+  for_each_chunk(data, kFitChunk, [&](std::size_t first, MatrixView<const float> chunk) {
+    if (first_row) {
+      for (std::size_t c = 0; c < d; ++c) lo[c] = hi[c] = chunk(0, c);
+      first_row = false;
     }
-  }
+    for (std::size_t r = 0; r < chunk.rows(); ++r) {
+      const auto row = chunk.row(r);
+      for (std::size_t c = 0; c < d; ++c) {
+        const float x = row[c];
+        if (!std::isfinite(x)) {
+          throw training_error("standardizer: value at row " + std::to_string(first + r) + ", column " +
+                               std::to_string(c) + " is not finite");
+        }
+        sum[c] += x;
+        lo[c] = x < lo[c] ? x : lo[c];
+        hi[c] = x > hi[c] ? x : hi[c];
+      }
+    }
+  });
   std::vector<double> mean(d), ss(d, 0.0);
   for (std::size_t c = 0; c < d; ++c) mean[c] = sum[c] / static_cast<double>(n);
   // Two passes: the sum of squared deviations is exact enough where E[x^2] - E[x]^2 is not.
-  for (std::size_t r = 0; r < n; ++r) {
-    const auto row = data.row(r);
-    for (std::size_t c = 0; c < d; ++c) {
-      const double dev = row[c] - mean[c];
-      ss[c] += dev * dev;
+  for_each_chunk(data, kFitChunk, [&](std::size_t, MatrixView<const float> chunk) {
+    for (std::size_t r = 0; r < chunk.rows(); ++r) {
+      const auto row = chunk.row(r);
+      for (std::size_t c = 0; c < d; ++c) {
+        const double dev = row[c] - mean[c];
+        ss[c] += dev * dev;
+      }
     }
-  }
+  });
   mean_.assign(d, 0.0f);
   stddev_.assign(d, 1.0f);
   constant_ = 0;
@@ -161,5 +179,28 @@ inline void Standardizer::invert(MatrixView<float> data) const {
     for (std::size_t c = 0; c < row.size(); ++c) row[c] = row[c] * stddev_[c] + mean_[c];
   }
 }
+
+/// Another source's rows standardized as they are read: what the Gaussian bottom layer trains
+/// on, without a standardized copy of the data. Both referents must outlive the source.
+class StandardizedRowSource final : public RowSource {
+ public:
+  StandardizedRowSource(RowSource& base, const Standardizer& st) : base_(base), st_(st) {
+    detail::check_standardizer_width(base.cols(), st.size(), "StandardizedRowSource");
+  }
+  [[nodiscard]] std::size_t rows() const noexcept override { return base_.rows(); }
+  [[nodiscard]] std::size_t cols() const noexcept override { return base_.cols(); }
+  void gather(std::span<const std::uint32_t> rows, MatrixView<float> out) override {
+    base_.gather(rows, out);
+    st_.apply(out);
+  }
+  void read(std::size_t first, MatrixView<float> out) override {
+    base_.read(first, out);
+    st_.apply(out);
+  }
+
+ private:
+  RowSource& base_;
+  const Standardizer& st_;
+};
 
 DEEPSIG_END_NAMESPACE

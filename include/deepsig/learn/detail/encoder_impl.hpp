@@ -2,6 +2,8 @@
 // directly.
 #pragma once
 
+#include <optional>
+
 #include "deepsig/learn/detail/train_channels.hpp"
 #include "deepsig/learn/encoder.hpp"
 
@@ -19,18 +21,34 @@ template <SkeletonLayout Layout, std::size_t Frames, LayerSizeList Layers>
 EncoderTrainReport MultiChannelEncoder<Layout, Frames, Layers>::train(const ChannelInputs& data,
                                                                       const EncoderTrainOptions& options,
                                                                       const ProgressCallback& progress) {
-  const std::size_t n = data[0].rows();
+  std::array<std::optional<MatrixRowSource>, kChannels> sources;
+  ChannelSources pointers{};
+  for (std::size_t c = 0; c < kChannels; ++c) pointers[c] = &sources[c].emplace(data[c]);
+  return train(pointers, options, progress);
+}
+
+template <SkeletonLayout Layout, std::size_t Frames, LayerSizeList Layers>
+EncoderTrainReport MultiChannelEncoder<Layout, Frames, Layers>::train(const ChannelSources& data,
+                                                                      const EncoderTrainOptions& options,
+                                                                      const ProgressCallback& progress) {
+  for (std::size_t c = 0; c < kChannels; ++c) {
+    if (data[c] == nullptr) {
+      throw training_error("channel '" + std::string(Layout::channels[c].name) + "': no training data");
+    }
+  }
+  if (options.threads > 1) detail::check_distinct_sources(std::span<RowSource* const>(data));
+  const std::size_t n = data[0]->rows();
   if (n == 0) throw training_error("encoder: no training segments");
   for (std::size_t c = 0; c < kChannels; ++c) {
     const std::string name(Layout::channels[c].name);
-    if (data[c].cols() != input_size(c)) {
-      throw training_error("channel '" + name + "': training data has " + std::to_string(data[c].cols()) +
+    if (data[c]->cols() != input_size(c)) {
+      throw training_error("channel '" + name + "': training data has " + std::to_string(data[c]->cols()) +
                            " columns, expected " + std::to_string(input_size(c)) + " (" +
                            std::to_string(Frames) + " frames x " + std::to_string(channel_size<Layout>(c)) +
                            " DOFs)");
     }
-    if (data[c].rows() != n) {
-      throw training_error("channel '" + name + "': " + std::to_string(data[c].rows()) +
+    if (data[c]->rows() != n) {
+      throw training_error("channel '" + name + "': " + std::to_string(data[c]->rows()) +
                            " segments, channel '" + std::string(Layout::channels[0].name) + "' has " +
                            std::to_string(n));
     }
@@ -42,12 +60,11 @@ EncoderTrainReport MultiChannelEncoder<Layout, Frames, Layers>::train(const Chan
   std::array<Stack, kChannels> stacks = stacks_;
   const std::vector<StackTrainReport> reports = detail::train_channels(
       kChannels, options.threads, progress, [&](std::size_t c, const ProgressCallback& serialized) {
-        Matrix<float> standardized(n, input_size(c));
-        st[c].fit(data[c]);
-        st[c].apply(data[c], standardized.view());
+        st[c].fit(*data[c]);
+        StandardizedRowSource standardized(*data[c], st[c]);  // no standardized copy
         Rng rng(derive_seed(options.seed, c));
         const std::string name = "channel '" + std::string(Layout::channels[c].name) + "'";
-        return stacks[c].train(standardized.view(), options.layers, rng, c, name, serialized);
+        return stacks[c].train(standardized, options.layers, rng, c, name, serialized);
       });
   EncoderTrainReport report;
   for (const auto& r : reports) {

@@ -274,15 +274,16 @@ double autoencoder_loss_and_gradient(const Autoencoder<S>& net, MatrixView<const
   return sumsq / (2.0 * static_cast<double>(batch.rows()));
 }
 
-// Mean squared error per value of `data` through the network without noise, in batches of
-// work's capacity.
-inline double autoencoder_mse(const Autoencoder<float>& net, MatrixView<const float> data,
-                              AutoencoderWorkspace<float>& work) {
+// Mean squared error per value of `data` through the network without noise, in chunks of
+// work's capacity, read into work.level[0] (which autoencoder_forward does not write).
+inline double autoencoder_mse(const Autoencoder<float>& net, RowSource& data, AutoencoderWorkspace<float>& work) {
   const std::size_t cap = work.level[0].rows();
   double sum = 0.0;
   for (std::size_t r0 = 0; r0 < data.rows(); r0 += cap) {
     const std::size_t n = (std::min)(cap, data.rows() - r0);
-    sum += autoencoder_forward<float>(net, data.rows_range(r0, n), {}, work);
+    const MatrixView<float> x = work.level[0].view().rows_range(0, n);
+    data.read(r0, x);
+    sum += autoencoder_forward<float>(net, x, {}, work);
   }
   return sum / (static_cast<double>(data.rows()) * static_cast<double>(data.cols()));
 }
@@ -301,6 +302,12 @@ inline void write_encoder(const Autoencoder<float>& net, RbmStack& stack) {
 inline FinetuneReport finetune_autoencoder(RbmStack& stack, MatrixView<const float> data,
                                            const FinetuneOptions& options, Rng& rng,
                                            const FinetuneProgress& progress) {
+  MatrixRowSource source(data);
+  return finetune_autoencoder(stack, source, options, rng, progress);
+}
+
+inline FinetuneReport finetune_autoencoder(RbmStack& stack, RowSource& data, const FinetuneOptions& options,
+                                           Rng& rng, const FinetuneProgress& progress) {
   const std::string where = "finetune_autoencoder: ";
   if (stack.layer_count() == 0) throw training_error(where + "the stack has no layers");
   if (data.cols() != stack.input_size()) {
@@ -339,7 +346,7 @@ inline FinetuneReport finetune_autoencoder(RbmStack& stack, MatrixView<const flo
     for (std::size_t r0 = 0; r0 < rows; r0 += batch) {
       const std::size_t n = (std::min)(batch, rows - r0);
       const MatrixView<float> x = work.level[0].view().rows_range(0, n);
-      detail::gather_rows(data, std::span<const std::uint32_t>(order).subspan(r0, n), x);
+      data.gather(std::span<const std::uint32_t>(order).subspan(r0, n), x);
       MatrixView<const float> noise;
       if (noise_stddev != 0.0) {
         const MatrixView<float> z = work.noise.view().rows_range(0, n);

@@ -96,22 +96,36 @@ inline void Model::set_channel(std::size_t c, Standardizer st, RbmStack stack) {
 
 inline EncoderTrainReport Model::train(std::span<const MatrixView<const float>> data, const EncoderTrainOptions& options,
                                        const ProgressCallback& progress) {
+  std::vector<MatrixRowSource> sources;
+  sources.reserve(data.size());
+  for (const MatrixView<const float>& m : data) sources.emplace_back(m);
+  std::vector<RowSource*> pointers;
+  for (MatrixRowSource& s : sources) pointers.push_back(&s);
+  return train(std::span<RowSource* const>(pointers), options, progress);
+}
+
+inline EncoderTrainReport Model::train(std::span<RowSource* const> data, const EncoderTrainOptions& options,
+                                       const ProgressCallback& progress) {
   const std::size_t channels = stacks_.size();
   if (data.size() != channels) {
     throw training_error("model: " + std::to_string(data.size()) + " channels of training data, the model has " +
                          std::to_string(channels));
   }
   if (channels == 0) throw training_error("model: no channels");
-  const std::size_t n = data[0].rows();
+  for (std::size_t c = 0; c < channels; ++c) {
+    if (data[c] == nullptr) throw training_error("model: no training data for channel " + std::to_string(c));
+  }
+  if (options.threads > 1) detail::check_distinct_sources(data);
+  const std::size_t n = data[0]->rows();
   if (n == 0) throw training_error("model: no training segments");
   for (std::size_t c = 0; c < channels; ++c) {
     const std::string& name = layout_.channels[c].name;
-    if (data[c].cols() != input_size(c)) {
-      throw training_error("channel '" + name + "': training data has " + std::to_string(data[c].cols()) +
+    if (data[c]->cols() != input_size(c)) {
+      throw training_error("channel '" + name + "': training data has " + std::to_string(data[c]->cols()) +
                            " columns, expected " + std::to_string(input_size(c)));
     }
-    if (data[c].rows() != n) {
-      throw training_error("channel '" + name + "': " + std::to_string(data[c].rows()) + " segments, channel '" +
+    if (data[c]->rows() != n) {
+      throw training_error("channel '" + name + "': " + std::to_string(data[c]->rows()) + " segments, channel '" +
                            layout_.channels[0].name + "' has " + std::to_string(n));
     }
   }
@@ -120,18 +134,18 @@ inline EncoderTrainReport Model::train(std::span<const MatrixView<const float>> 
   std::vector<RbmStack> stacks = stacks_;
   const std::vector<StackTrainReport> reports =
       detail::train_channels(channels, options.threads, progress, [&](std::size_t c, const ProgressCallback& serialized) {
-        Matrix<float> standardized(n, input_size(c));
-        st[c].fit(data[c]);
-        st[c].apply(data[c], standardized.view());
+        // No standardized copy: the source is read (and standardized) a batch at a time.
+        st[c].fit(*data[c]);
+        StandardizedRowSource standardized(*data[c], st[c]);
         Rng rng(derive_seed(options.seed, c));
         const std::string name = "channel '" + layout_.channels[c].name + "'";
-        StackTrainReport r = stacks[c].train(standardized.view(), options.layers, rng, c, name, serialized);
+        StackTrainReport r = stacks[c].train(standardized, options.layers, rng, c, name, serialized);
         if (r.stopped || options.finetune.epochs == 0) return r;
         // Beyond the paper: fine-tune the unrolled stack as an autoencoder (learn/finetune.hpp).
         // Its epochs are reported as layer `layers_.size()` of the channel.
         const std::size_t ft_layer = layers_.size();
         const FinetuneReport ft = finetune_autoencoder(
-            stacks[c], standardized.view(), options.finetune, rng, [&](std::uint32_t epoch, double loss) {
+            stacks[c], standardized, options.finetune, rng, [&](std::uint32_t epoch, double loss) {
               EpochStats s;
               s.channel = c;
               s.layer = ft_layer;

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "deepsig/learn/rbm.hpp"
+#include "deepsig/learn/row_source.hpp"
 #include "deepsig/math/detail/ks_dispatch.hpp"
 
 DEEPSIG_BEGIN_NAMESPACE
@@ -58,28 +59,6 @@ double enumerate_log_sum(std::size_t n, std::size_t m, std::span<const float> c,
     acc.add(term());
   }
   return acc.value();
-}
-
-// dst.row(r) = src.row(rows[r]). The rows of a shuffled epoch are scattered over a data set
-// larger than the caches, so each copy waits for memory; prefetching the rows a few copies
-// ahead keeps several rows in flight instead of one.
-inline void gather_rows(MatrixView<const float> src, std::span<const std::uint32_t> rows, MatrixView<float> dst) {
-  constexpr std::size_t kAhead = 4;
-  constexpr std::size_t kLine = 64 / sizeof(float);
-  auto prefetch = [&](std::size_t r) {
-#if defined(__GNUC__)
-    const float* const p = src.row(rows[r]).data();
-    for (std::size_t i = 0; i < src.cols(); i += kLine) __builtin_prefetch(p + i, 0, 3);
-#else
-    (void)r;
-#endif
-  };
-  for (std::size_t r = 0; r < (std::min)(kAhead, rows.size()); ++r) prefetch(r);
-  for (std::size_t r = 0; r < rows.size(); ++r) {
-    if (r + kAhead < rows.size()) prefetch(r + kAhead);
-    const auto from = src.row(rows[r]);
-    std::copy(from.begin(), from.end(), dst.row(r).begin());
-  }
 }
 
 inline std::string format_double(double v) {
@@ -276,6 +255,13 @@ double Rbm<V>::max_abs_weight() const noexcept {
 template <VisibleUnits V>
 std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTrainOptions& options, Rng& rng,
                                       const LayerInfo& info, const ProgressCallback& progress) {
+  MatrixRowSource source(data);
+  return train(source, options, rng, info, progress);
+}
+
+template <VisibleUnits V>
+std::vector<EpochStats> Rbm<V>::train(RowSource& data, const RbmTrainOptions& options, Rng& rng,
+                                      const LayerInfo& info, const ProgressCallback& progress) {
   const std::size_t n = data.rows(), nv = visible(), nh = hidden();
   const std::string where = std::string(info.name);
   if (nv == 0 || nh == 0) throw training_error(where + ": the RBM has no units (construct it with sizes)");
@@ -322,7 +308,7 @@ std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTra
     for (std::size_t start = 0; start < n; start += batch) {
       const std::size_t rows = (std::min)(batch, n - start);
       const MatrixView<float> v0 = work.batch_rows(rows);
-      detail::gather_rows(data, std::span<const std::uint32_t>(order).subspan(start, rows), v0);
+      data.gather(std::span<const std::uint32_t>(order).subspan(start, rows), v0);
       // The step writes inc = momentum * inc + rate * (v0^T p0 - vk^T pk) / n directly;
       // the decay term and W += inc follow in one pass. Biases are not decayed.
       const float step_rate = rate / static_cast<float>(rows);
@@ -366,7 +352,13 @@ std::vector<EpochStats> Rbm<V>::train(MatrixView<const float> data, const RbmTra
     }
     if constexpr (V::binary) {
       if (options.monitor_log_likelihood && (std::min)(nv, nh) <= kMaxExactUnits) {
-        stats.log_likelihood = log_likelihood(data);
+        // log_likelihood() over the whole set, chunk by chunk (the same sum in the same order).
+        const double log_z = log_partition();
+        double sum = 0.0;
+        for_each_chunk(data, 1024, [&](std::size_t, MatrixView<const float> chunk) {
+          for (std::size_t r = 0; r < chunk.rows(); ++r) sum += -free_energy(chunk.row(r)) - log_z;
+        });
+        stats.log_likelihood = sum / static_cast<double>(n);
       }
     }
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
