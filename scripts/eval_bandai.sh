@@ -54,3 +54,20 @@ for q in walk_normal_001 run_normal_001; do
   echo "-- the CMU descriptions of the results:"
   grep '\.amc ' "$out/$q.txt" | describe
 done
+# Every run and walk clip as ONE query (--segments clip) against the CMU corpus cut into windows
+# of 0.8 s every 0.2 s (96:24 frames at 120 fps, about the length of a Bandai run stride pair):
+# how many of each clip's top 7 are runs or jogs, and how many walks, by the CMU descriptions.
+skipped_ok "$deepsig" index --model "$out/cmu_pos.dsm" "$DEEPSIG_DATA/cmu/amc" --segments windows:96:24 -o "$out/cmu_w96.dsdb"
+echo "== cross-rig: every Bandai run and walk clip as one query, top 7 (runs/jogs and walks by CMU description)"
+for content in run walk; do
+  runs=0 walks=0 results=0
+  for f in "$bandai"/bvh/dataset-1_"$content"_*.bvh; do
+    got=$("$deepsig" query --db "$out/cmu_w96.dsdb" --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" "$f" \
+            -k 7 --segments clip | grep -o '[^/ ]*\.amc' | sed 's/\.amc$//' | while read -r t; do
+            grep -m1 -P "^$t\t" "$DEEPSIG_DATA/cmu/cmu-mocap-index-text.txt" | cut -f2; done)
+    r=$(grep -ci -E 'run|jog' <<< "$got" || true); w=$(grep -ci walk <<< "$got" || true)
+    echo "$(basename "$f" .bvh): $r runs, $w walks of 7"
+    runs=$((runs + r)) walks=$((walks + w)) results=$((results + 7))
+  done
+  echo "-- $content clips: $runs runs and $walks walks of $results results"
+done
