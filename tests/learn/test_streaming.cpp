@@ -10,7 +10,6 @@
 #include <deepsig/learn/standardize.hpp>
 
 #include <gtest/gtest.h>
-#include <malloc.h>
 
 #include <algorithm>
 #include <atomic>
@@ -24,10 +23,21 @@
 
 #include "learn/golden_model_def.hpp"
 
-// ---- heap accounting for this binary ------------------------------------------------------
+// ---- heap accounting for this binary (glibc: malloc_usable_size) --------------------------
+#if defined(__GLIBC__)
+#include <malloc.h>
+#define DEEPSIG_TEST_COUNTS_HEAP 1
+#else
+#define DEEPSIG_TEST_COUNTS_HEAP 0
+#endif
+
 namespace {
 std::atomic<long long> g_live{0};
 std::atomic<long long> g_peak{0};
+}  // namespace
+
+#if DEEPSIG_TEST_COUNTS_HEAP
+namespace {
 void note_alloc(void* p) {
   if (p == nullptr) return;
   const long long now = g_live.fetch_add(static_cast<long long>(malloc_usable_size(p))) +
@@ -70,6 +80,7 @@ void operator delete(void* p, std::align_val_t) noexcept { release(p); }
 void operator delete[](void* p, std::align_val_t) noexcept { release(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { release(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { release(p); }
+#endif  // DEEPSIG_TEST_COUNTS_HEAP
 
 namespace {
 
@@ -245,6 +256,7 @@ long long training_heap(std::size_t n, std::size_t cache_bytes) {
 }
 
 TEST(StreamingTraining, WithTheCacheOffTrainingHeapDoesNotGrowWithTheRows) {
+  if (!DEEPSIG_TEST_COUNTS_HEAP) GTEST_SKIP() << "heap counting needs glibc's malloc_usable_size";
   // One copy of the data would be n x 36 floats (144 bytes a row); the upper layers' inputs
   // n x 16 and n x 8 floats. What may grow with n is the shuffle order (4 bytes a row, in
   // pre-training and in fine-tuning).
