@@ -10,7 +10,7 @@
 // same database), and answer a k-NN query, an exact lookup and a radius query without failing;
 // the mapped database must then be equal to it. A mapped database of bytes the full load
 // rejects must still answer every query without reading out of bounds (find_exact may throw
-// format_error for a lookup id out of range).
+// format_error for a lookup id out of range, and segment() for a frame range outside its clip).
 //
 // Build and run (clang; about 60 s; seed the corpus with the golden file):
 //   clang++ -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -I include
@@ -77,7 +77,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     try {
       exercise(mapped);
     } catch (const deepsig::format_error&) {
-      if (parsed) std::abort();  // only a corrupt lookup table may throw, and parse rejects those
+      if (parsed) std::abort();  // only a corrupt lookup table or frame range may throw, and parse rejects those
     }
   } catch (const deepsig::format_error&) {
     if (parsed) std::abort();  // the mapped open accepts everything the full load accepts

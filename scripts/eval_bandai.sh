@@ -71,3 +71,6 @@ for content in run walk; do
   done
   echo "-- $content clips: $runs runs and $walks walks of $results results"
 done
+# The picture of docs/evaluation.md: run_angry_001, whose 4 runs of 7 are the median of the 7 run clips.
+"$deepsig" query --db "$out/cmu_w96.dsdb" --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" \
+  "$bandai/bvh/dataset-1_run_angry_001.bvh" -k 7 --segments clip --stick "$out/run_angry_001.svg"

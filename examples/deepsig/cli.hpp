@@ -80,16 +80,37 @@ Loaded load_clip(const fs::path& path, const std::optional<fs::path>& asf, doubl
 std::vector<fs::path> collect_motion_files(const std::vector<std::string>& inputs);
 
 /// How clips are cut: "auto" (velocity-based, paper section 4.1), "clip" (each file one
-/// segment), "windows:LEN:HOP" (frames), or a TSV of frame ranges.
+/// segment), "windows:LEN:HOP", or a TSV of frame ranges. LEN and HOP are whole frame counts
+/// (windows:120:30), or both seconds with an "s" suffix (windows:1s:0.25s, fractions allowed),
+/// the same times at any frame rate: each clip resolves them with its own fps (window_frames).
+/// "windows:LEN" means windows:LEN:LEN.
 struct SegmentSpec {
   enum class Kind { automatic, clip, windows, table } kind = Kind::automatic;
-  std::size_t length = 0, hop = 0;
+  /// Windows: LEN and HOP, in frames (whole numbers) or, when `seconds`, in seconds.
+  double length = 0.0, hop = 0.0;
+  bool seconds = false;
+  /// The spec as given (describe() prints it for windows in seconds).
+  std::string text = "auto";
   fs::path table;
+  /// "auto", "clip", the table's path, "windows:LEN:HOP" in frames as numbers (windows:120:30),
+  /// or a seconds spec as given (windows:1s:0.25s).
   std::string describe() const;
-};
-SegmentSpec parse_segment_spec(const std::string& s);
 
-/// One file's segments for `spec` (a table's rows for this file, or computed).
+  struct Frames {
+    std::size_t length = 0, hop = 0;
+  };
+  /// A windows spec's LEN and HOP in frames of a clip at `fps`: as given for frames; for
+  /// seconds length = max(2, round(LEN x fps)) and hop = max(1, round(HOP x fps)), at most
+  /// 2^32-1.
+  Frames window_frames(double fps) const;
+};
+/// Parses a SPEC given to option `flag` (named in the messages). Throws usage_error for
+/// anything else: a LEN or HOP that is not positive, a fractional frame count, one of them in
+/// seconds and the other in frames, more than 10^6 frames or seconds.
+SegmentSpec parse_segment_spec(const std::string& s, const std::string& flag = "--segments");
+
+/// One file's segments for `spec` (a table's rows for this file, or computed). Windows are
+/// deepsig::fixed_windows (no tail window; a clip shorter than a window gives none).
 std::vector<deepsig::FrameRange> cut(const deepsig::Motion& m, const deepsig::BoundLayout& bound, const SegmentSpec& spec);
 
 /// Progress on stderr: a rewritten line on a terminal, plain lines otherwise.

@@ -268,14 +268,32 @@ std::string SegmentSpec::describe() const {
   switch (kind) {
     case Kind::automatic: return "auto";
     case Kind::clip: return "clip";
-    case Kind::windows: return "windows:" + std::to_string(length) + ":" + std::to_string(hop);
+    case Kind::windows: {
+      if (seconds) return text;
+      std::string out = "windows:";
+      out.append(std::to_string(static_cast<std::size_t>(length)));
+      out.append(":").append(std::to_string(static_cast<std::size_t>(hop)));
+      return out;
+    }
     case Kind::table: return table.string();
   }
   return "?";
 }
 
-SegmentSpec parse_segment_spec(const std::string& s) {
+SegmentSpec::Frames SegmentSpec::window_frames(double fps) const {
+  if (!seconds) return {static_cast<std::size_t>(length), static_cast<std::size_t>(hop)};
+  // The rounding eval retrieval --match-segments has always used: a window has motion in it
+  // (two frames at least), a hop moves on.
+  auto frames = [fps](double v, double least) {
+    const double f = (std::max)(least, std::round(v * fps));
+    return f >= 4294967295.0 ? std::size_t{4294967295u} : static_cast<std::size_t>(f);
+  };
+  return {frames(length, 2.0), frames(hop, 1.0)};
+}
+
+SegmentSpec parse_segment_spec(const std::string& s, const std::string& flag) {
   SegmentSpec spec;
+  spec.text = s;
   if (s == "auto") return spec;
   if (s == "clip") {
     spec.kind = SegmentSpec::Kind::clip;
@@ -283,18 +301,49 @@ SegmentSpec parse_segment_spec(const std::string& s) {
   }
   if (s.rfind("windows:", 0) == 0) {
     spec.kind = SegmentSpec::Kind::windows;
+    auto fail = [&](const char* why) {
+      std::string m = flag;
+      m.append(" must be windows:LEN:HOP with LEN and HOP whole frame counts (1 to 1000000) or both seconds with an s "
+               "suffix (windows:1s:0.25s), got '");
+      m.append(s).append("'");
+      if (why != nullptr) m.append(" (").append(why).append(")");
+      return usage_error(m);
+    };
     const std::string rest = s.substr(8);
     const auto colon = rest.find(':');
     const std::string len = rest.substr(0, colon);
     const std::string hop = colon == std::string::npos ? len : rest.substr(colon + 1);
-    auto parse = [&](const std::string& t, std::size_t& v) {
-      const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
-      if (r.ec != std::errc{} || r.ptr != t.data() + t.size() || v == 0 || v > 1000000) {
-        throw usage_error("--segments windows:LEN:HOP needs positive frame counts, got '" + s + "'");
+    int in_seconds = 0;
+    auto parse = [&](std::string t, double& v) {
+      const bool sec = !t.empty() && t.back() == 's';
+      if (sec) t.pop_back();
+      in_seconds += sec ? 1 : 0;
+      const char* b = t.data();
+      const char* e = t.data() + t.size();
+      if (sec) {
+        const auto r = std::from_chars(b, e, v);
+        if (r.ec != std::errc{} || r.ptr != e) throw fail(nullptr);
+        if (!(v > 0.0) || !(v <= 1e6)) throw fail("seconds must be positive, at most 1000000");
+        return;
       }
+      std::size_t n = 0;
+      const auto r = std::from_chars(b, e, n);
+      if (r.ec == std::errc{} && r.ptr == e) {
+        if (n == 0 || n > 1000000) throw fail("frame counts are 1 to 1000000");
+        v = static_cast<double>(n);
+        return;
+      }
+      double x = 0.0;
+      const auto rx = std::from_chars(b, e, x);
+      if (rx.ec == std::errc{} && rx.ptr == e && std::isfinite(x) && x != std::floor(x)) {
+        throw fail("a frame count is a whole number; seconds take an s suffix");
+      }
+      throw fail(nullptr);
     };
     parse(len, spec.length);
     parse(hop, spec.hop);
+    if (in_seconds == 1) throw fail("LEN and HOP both in seconds or both in frames");
+    spec.seconds = in_seconds == 2;
     return spec;
   }
   if (lower_extension(s) == "tsv") {
@@ -302,14 +351,20 @@ SegmentSpec parse_segment_spec(const std::string& s) {
     spec.table = s;
     return spec;
   }
-  throw usage_error("--segments must be auto, clip, windows:LEN:HOP or a .tsv file, got '" + s + "'");
+  std::string m = flag;
+  m.append(" must be auto, clip, windows:LEN:HOP (frames, or seconds: windows:1s:0.25s) or a .tsv file, got '");
+  m.append(s).append("'");
+  throw usage_error(m);
 }
 
 std::vector<deepsig::FrameRange> cut(const deepsig::Motion& m, const deepsig::BoundLayout& bound, const SegmentSpec& spec) {
   switch (spec.kind) {
     case SegmentSpec::Kind::automatic: return deepsig::auto_segments(m, deepsig::velocity_weights(bound));
     case SegmentSpec::Kind::clip: return deepsig::whole_clip(m.frames());
-    case SegmentSpec::Kind::windows: return deepsig::fixed_windows(m.frames(), spec.length, spec.hop);
+    case SegmentSpec::Kind::windows: {
+      const SegmentSpec::Frames w = spec.window_frames(m.fps());
+      return deepsig::fixed_windows(m.frames(), w.length, w.hop);
+    }
     case SegmentSpec::Kind::table: break;
   }
   return {};

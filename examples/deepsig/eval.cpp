@@ -63,56 +63,30 @@ struct EvalSet {
 };
 
 // How clip matching (the deep-match row of eval retrieval) cuts each evaluated clip into the
-// parts whose signatures it aligns: the clip's automatic segments (the default), or
-// overlapping windows "windows:LEN:HOP", LEN and HOP in frames of the clip or, with an "s"
-// suffix, in seconds (windows:1s:0.25s: one-second windows every quarter second, the same
-// times at any frame rate). Windows cover the whole clip: the last one ends at its last frame,
-// and a clip shorter than one window is one part.
-struct MatchParts {
-  enum class Kind { automatic, windows } kind = Kind::automatic;
-  double length = 0.0, hop = 0.0;
-  bool seconds = false;
-  std::string text = "auto";
-};
-
-MatchParts parse_match_parts(const std::string& s) {
-  MatchParts p;
-  p.text = s;
-  if (s == "auto") return p;
-  const std::string what = "--match-segments must be auto or windows:LEN:HOP (frames, or seconds with an s suffix: "
-                           "windows:1s:0.25s), got '" + s + "'";
-  if (s.rfind("windows:", 0) != 0) throw usage_error(what);
-  p.kind = MatchParts::Kind::windows;
-  const std::string rest = s.substr(8);
-  const std::size_t colon = rest.find(':');
-  if (colon == std::string::npos) throw usage_error(what);
-  int in_seconds = 0;
-  auto parse = [&](std::string t, double& v) {
-    const bool sec = !t.empty() && t.back() == 's';
-    if (sec) t.pop_back();
-    in_seconds += sec ? 1 : 0;
-    char* end = nullptr;
-    v = t.empty() ? 0.0 : std::strtod(t.c_str(), &end);
-    if (t.empty() || end != t.c_str() + t.size() || !(v > 0.0) || v > 1e6) throw usage_error(what);
-    if (!sec && v != std::floor(v)) throw usage_error(what + " (a frame count is a whole number)");
-  };
-  parse(rest.substr(0, colon), p.length);
-  parse(rest.substr(colon + 1), p.hop);
-  if (in_seconds == 1) throw usage_error(what + " (LEN and HOP both in seconds or both in frames)");
-  p.seconds = in_seconds == 2;
-  return p;
+// parts whose signatures it aligns (--match-segments): the clip's automatic segments (the
+// default), or overlapping windows "windows:LEN:HOP" (SegmentSpec: frames, or seconds with an
+// "s" suffix, windows:1s:0.25s being the same times at any frame rate). Windows cover the whole
+// clip (deepsig::covering_windows): the last one ends at its last frame, and a clip shorter
+// than one window is one part. A part is at least 2 frames long.
+SegmentSpec parse_match_segments(const std::string& s) {
+  if (s != "auto" && s.rfind("windows:", 0) != 0) {
+    std::string m = "--match-segments must be auto or windows:LEN:HOP (frames, or seconds with an s suffix: "
+                    "windows:1s:0.25s), got '";
+    m.append(s).append("'");
+    throw usage_error(m);
+  }
+  return parse_segment_spec(s, "--match-segments");
 }
 
-// The parts of `range` (a clip at `fps`) for windows: as above.
-std::vector<deepsig::FrameRange> match_windows(deepsig::FrameRange range, double fps, const MatchParts& p) {
-  const double scale = p.seconds ? fps : 1.0;
-  const auto len = static_cast<std::uint32_t>((std::max)(2.0, std::round(p.length * scale)));
-  const auto hop = static_cast<std::uint32_t>((std::max)(1.0, std::round(p.hop * scale)));
-  const std::uint32_t frames = range.last - range.first + 1;
-  if (frames <= len) return {range};
-  std::vector<deepsig::FrameRange> out;
-  for (std::uint32_t at = 0; at + len <= frames; at += hop) out.push_back({range.first + at, range.first + at + len - 1});
-  if (out.back().last != range.last) out.push_back({range.last + 1 - len, range.last});
+// The parts of `range` (a clip at `fps`) for a windows spec, as above.
+std::vector<deepsig::FrameRange> match_parts_of(deepsig::FrameRange range, double fps, const SegmentSpec& spec) {
+  const SegmentSpec::Frames w = spec.window_frames(fps);
+  std::vector<deepsig::FrameRange> out =
+      deepsig::covering_windows(range.last - range.first + 1, (std::max)(std::size_t{2}, w.length), w.hop);
+  for (deepsig::FrameRange& r : out) {
+    r.first += range.first;
+    r.last += range.first;
+  }
   return out;
 }
 
@@ -177,7 +151,7 @@ int label_id(EvalSet& set, const std::string& name) {
 
 EvalSet build_eval_set(const fs::path& labels, const deepsig::Model& model, const deepsig::LayoutSpec& layout,
                        const std::optional<fs::path>& asf, double fps, Progress& progress,
-                       const MatchParts& match_parts = {}) {
+                       const SegmentSpec& match_parts = {}) {
   const std::vector<std::string> cols = tsv_columns(labels);
   deepsig::SegmentTableOptions opt;
   if (!has(cols, "file") && has(cols, "trial")) {
@@ -214,14 +188,14 @@ EvalSet build_eval_set(const fs::path& labels, const deepsig::Model& model, cons
         set.groups.push_back(static_cast<int>(set.groups.size()));
         // Its parts: the automatic cuts of the clip that lie inside the range, or windows.
         std::size_t parts = 0;
-        if (match_parts.kind == MatchParts::Kind::windows) {
-          for (const deepsig::FrameRange& c : match_windows(range, m.fps(), match_parts)) {
+        if (match_parts.kind == SegmentSpec::Kind::windows) {
+          for (const deepsig::FrameRange& c : match_parts_of(range, m.fps(), match_parts)) {
             fx.extract(m, c, set.parts.add_row());
             ++parts;
           }
         }
         for (const deepsig::FrameRange& c : cuts) {
-          if (match_parts.kind != MatchParts::Kind::automatic) break;
+          if (match_parts.kind != SegmentSpec::Kind::automatic) break;
           if (c.first < range.first || c.last > range.last) continue;
           fx.extract(m, c, set.parts.add_row());
           ++parts;
@@ -333,7 +307,7 @@ int eval_retrieval(const Args& a) {
   Progress progress;
   const std::optional<fs::path> asf = a.value("asf") ? std::optional<fs::path>(*a.value("asf")) : std::nullopt;
   const deepsig::LayoutSpec layout = input_layout(a, model);  // read once: the set and the --fit data
-  const MatchParts match_parts = parse_match_parts(a.value_or("match-segments", "auto"));
+  const SegmentSpec match_parts = parse_match_segments(a.value_or("match-segments", "auto"));
   const MatchCost match_cost = parse_match_cost(a.value_or("match-cost", "dtw"));
   const EvalSet set = build_eval_set(*labels, model, layout, asf, fps, progress, match_parts);
   const std::size_t n = set.features.rows();
@@ -446,8 +420,8 @@ int eval_retrieval(const Args& a) {
   progress.done("eval: " + std::to_string(n) + " segments of " + std::to_string(set.clips) + " clips, " +
                 std::to_string(set.label_names.size()) + " labels (" + set.protocol + "); baselines fitted on " +
                 fitted_on +
-                (matched ? "; clip matching over " + std::to_string(set.parts.rows()) + " parts (" + match_parts.text +
-                               " segments, " + match_cost_name + ")"
+                (matched ? "; clip matching over " + std::to_string(set.parts.rows()) + " parts (" +
+                               match_parts.describe() + " segments, " + match_cost_name + ")"
                          : ""));
 
   if (json) {
@@ -457,8 +431,8 @@ int eval_retrieval(const Args& a) {
                 std::string(deepsig::feature_kind_name(model.features().kind)).c_str(), n, set.label_names.size(),
                 json_string(set.protocol).c_str());
     if (matched)
-      std::printf("\"match_segments\": %s, \"match_cost\": %s, \"match_parts\": %zu, ", json_string(match_parts.text).c_str(),
-                  json_string(match_cost_name).c_str(), set.parts.rows());
+      std::printf("\"match_segments\": %s, \"match_cost\": %s, \"match_parts\": %zu, ",
+                  json_string(match_parts.describe()).c_str(), json_string(match_cost_name).c_str(), set.parts.rows());
     std::printf("\"methods\": [");
     for (std::size_t i = 0; i < methods.size(); ++i) {
       const auto& m = methods[i];

@@ -63,22 +63,14 @@ const deepsig::Clip& database_clip(const deepsig::MotionDatabase& db, std::uint3
       if (ch == '\n' || ch == '\r') ch = ' ';
     throw input_error(purpose + ": clip " + info.path + " of the database cannot be read (" + why + ")");
   }
+  // Every segment db.segment() returns lies inside the info.frames the database records (the
+  // library checks it: load_database at open, a mapped database on each segment(), see "Trust"
+  // in index/database.hpp), so callers can cut the clip at them once the file on disk still has
+  // exactly those frames. That the file has not changed since indexing is this command's
+  // concern, not the database's.
   if (l.clip.motion.frames() != info.frames) {
     throw input_error(purpose + ": " + info.path + " has " + std::to_string(l.clip.motion.frames()) +
                       " frames, the database indexed " + std::to_string(info.frames) + " (changed since indexing?)");
-  }
-  // A mapped database (map_database) has not had its per-segment contents checked: a damaged
-  // file can hold a frame range outside its clip. Callers cut the clip at these ranges, so they
-  // are checked here, once per clip, O(segments of the clip).
-  const auto [first, count] = db.clip_segments(id);
-  for (std::uint32_t s = first; s < first + count; ++s) {
-    const deepsig::SegmentInfo seg = db.segment(s);
-    if (seg.first > seg.last || seg.last >= info.frames) {
-      throw input_error(purpose + ": segment " + std::to_string(s) + " of the database has frames " +
-                        std::to_string(seg.first + 1) + "-" + std::to_string(seg.last + 1) + ", outside its clip " +
-                        info.path + " (frames 1-" + std::to_string(info.frames) +
-                        "; the database file is damaged: deepsig info --verify checks it)");
-    }
   }
   return clips.emplace(id, std::move(l.clip)).first->second;
 }
@@ -168,7 +160,7 @@ int cmd_query(const Args& a) {
   const deepsig::Model model = deepsig::read_model(*model_path);
   // Mapped, not loaded: the query pages in what it touches (a format-1 file is loaded). The
   // checksum is not verified (`info --verify` does); a damaged header or a truncated file is
-  // still a format_error, and database_clip checks the frame ranges it uses.
+  // still a format_error, and MotionDatabase::segment checks each frame range it hands out.
   const deepsig::MotionDatabase db = deepsig::map_database(*db_path);
   check_database_model(db, model, *db_path, *model_path);
   const deepsig::QueryOptions q = parse_distance_options(a, model);

@@ -26,9 +26,9 @@ void check_database_model(const deepsig::MotionDatabase& db, const deepsig::Mode
 
 /// Database clip `id` read from the path the database holds (cached in `clips`), its AMC's ASF
 /// found beside it or else `asf`; input_error, one line starting with `purpose` ("cannot draw
-/// the results"), when it cannot be read, no longer has the frames the database indexed, or
-/// one of its segments has a frame range outside it (a damaged file opened with map_database,
-/// whose per-segment contents are not checked at open).
+/// the results"), when it cannot be read or no longer has the frames the database indexed. The
+/// segments' frame ranges need no check here: MotionDatabase::segment never returns one outside
+/// its clip's recorded frames (a mapped database throws format_error for a damaged one).
 /// Defined in query.cpp; query, match and reconstruct use it.
 const deepsig::Clip& database_clip(const deepsig::MotionDatabase& db, std::uint32_t id, const std::optional<fs::path>& asf,
                                    std::map<std::uint32_t, deepsig::Clip>& clips, AsfCache& asfs,

@@ -152,7 +152,7 @@ int cmd_reconstruct(const Args& a) {
   const bool json = a.flag("json");
 
   const deepsig::Model model = deepsig::read_model(*model_path);
-  // Mapped, as in query (query.cpp); the donors' frame ranges are checked by database_clip.
+  // Mapped, as in query (query.cpp); MotionDatabase::segment checks the donors' frame ranges.
   const deepsig::MotionDatabase db = deepsig::map_database(*db_path);
   check_database_model(db, model, *db_path, *model_path);
   const std::size_t channel = channel_index(model, *channel_name);
@@ -289,7 +289,7 @@ int eval_reconstruction(const Args& a, const std::vector<std::string>& data) {
   if (data.empty()) throw usage_error("eval reconstruction needs held-out DATA (clips in neither the database nor training)");
   const bool json = a.flag("json");
   const deepsig::Model model = deepsig::read_model(*model_path);
-  // Mapped, as in query (query.cpp); the donors' frame ranges are checked by database_clip.
+  // Mapped, as in query (query.cpp); MotionDatabase::segment checks the donors' frame ranges.
   const deepsig::MotionDatabase db = deepsig::map_database(*db_path);
   check_database_model(db, model, *db_path, *model_path);
   if (!model.has_denoiser()) {

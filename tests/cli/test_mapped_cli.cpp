@@ -4,7 +4,8 @@
 // against load_database and the library's own knn and match_clips); a truncated or malformed
 // file is one line and exit status 2 from every one of them, never a crash; a damaged checksum
 // is not seen by a mapped open (by design: `info --verify` checks it), and a damaged frame range
-// is caught before a clip is cut at it.
+// stops a command that uses it with the library's error (MotionDatabase::segment checks each
+// mapped range as it hands it out), before a clip is cut at it.
 #include "cli/cli_fixtures.hpp"
 
 #include <deepsig/deepsig.hpp>
@@ -242,18 +243,35 @@ TEST(MappedCli, ChecksumIsLeftToInfoVerify) {
   EXPECT_NE(r.err.find(bad.string() + ": error: at byte 20: checksum mismatch"), std::string::npos) << r.err;
 }
 
-// Frame ranges past the end of their clip (not checked by a mapped open): the commands that cut
-// database clips at them stop with one line instead of reading past the clip's frames.
-TEST(MappedCli, DamagedFrameRangesAreCaughtBeforeUse) {
+// Frame ranges past the end of their clip, in a file resealed so that its checksum is valid. A
+// mapped open does not read the ranges, but the library checks each one it hands out
+// (MotionDatabase::segment), so the commands that cut database clips at them stop with one line,
+// the full load's format_error for the segment they touched first (the file, the byte, the
+// segment, its frames and its clip's frames), before any output file is written; `info
+// --verify` (the full load) reports the first one in the same words.
+TEST(MappedCli, DamagedFrameRangesStopTheCommandsWithTheLibrarysError) {
   const TrainedSample& t = trained();
   const fs::path dir = tmp_dir("mapped-ranges");
   std::string bytes = slurp(db_file());
+  const deepsig::MotionDatabase good = deepsig::load_database(db_file());
   const std::uint64_t ranges_at = get_u64(bytes, 48 + 32), ranges_size = get_u64(bytes, 48 + 40);
   ASSERT_EQ(ranges_size % 8, 0u);
+  ASSERT_EQ(ranges_size / 8, good.size());
   ASSERT_LE(ranges_at + ranges_size, bytes.size());
   for (std::uint64_t s = 0; s < ranges_size / 8; ++s) put_u32(bytes, static_cast<std::size_t>(ranges_at + 8 * s + 4), 0xffffffu);
+  deepsig::seal_file(bytes);
   const fs::path bad = dir / "ranges.dsdb";
   write_bytes(bad, bytes);
+  // The library's message for segment s of the damaged file.
+  const auto message = [&](std::uint64_t s) {
+    const deepsig::SegmentInfo seg = good.segment(s);
+    std::string m = bad.string();
+    m.append(": error: at byte ").append(std::to_string(ranges_at + 8 * s)).append(": segment ");
+    m.append(std::to_string(s)).append(" has frames ").append(std::to_string(seg.first)).append("..16777215");
+    m.append(", outside clip ").append(std::to_string(seg.clip)).append("'s ");
+    m.append(std::to_string(good.clip(seg.clip).frames)).append(" frames\n");
+    return m;
+  };
   const std::string db = quoted(bad);
   for (const std::string& args :
        {"query --db " + db + " --model " + t.model + " " + sample("cmu/amc/16_15.amc") + " --html " + quoted(dir / "q.html"),
@@ -262,13 +280,17 @@ TEST(MappedCli, DamagedFrameRangesAreCaughtBeforeUse) {
             quoted(dir / "out.amc")}) {
     const CliResult r = run_cli(args, dir);
     EXPECT_EQ(r.status, 2) << args << "\n" << r.err;
-    EXPECT_EQ(count(r.err, "\n"), 1u) << args << "\n" << r.err;
-    EXPECT_NE(r.err.find("of the database has frames "), std::string::npos) << args << "\n" << r.err;
-    EXPECT_NE(r.err.find("the database file is damaged: deepsig info --verify checks it"), std::string::npos) << r.err;
+    const std::string key = ": segment ";
+    const std::size_t at = r.err.find(key);
+    ASSERT_NE(at, std::string::npos) << args << "\n" << r.err;
+    const std::uint64_t s = std::strtoull(r.err.c_str() + at + key.size(), nullptr, 10);
+    ASSERT_LT(s, good.size()) << r.err;
+    EXPECT_EQ(r.err, message(s)) << args;
   }
   EXPECT_FALSE(fs::exists(dir / "q.html"));
   EXPECT_FALSE(fs::exists(dir / "m.html"));
   EXPECT_FALSE(fs::exists(dir / "out.amc"));
   const CliResult r = run_cli("info --verify " + db, dir);
   EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_EQ(r.err, message(0));
 }

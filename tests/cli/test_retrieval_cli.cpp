@@ -260,6 +260,153 @@ TEST(RetrievalCli, EvalRetrievalClipMatchingOverWindows) {
   }
 }
 
+// --match-cost reaches the ranking, shown with distances that are exactly 0: P is the first
+// 90 frames of 02_01 (a file of its own), listed twice, once in class "a" with the whole
+// 02_01 (L) and once in class "b" (E, the same frames as P). Over windows:0.25s:0.25s (30
+// frames every 30 at 120 fps) P's three parts are L's first three, so under subsequence P
+// lies inside L at cost 0, while whole-sequence DTW and mean-min also pay for L's other nine
+// parts (cost > 0). E is P, so every cost puts it at 0 from P and equally far from L as P.
+//   query P: dtw and mean-min rank E (0) before L: P@1 0, AP 1/2; subsequence ties E and L
+//            at 0: P@1 1/2, AP 3/4 (ties count in expectation, eval/metrics.hpp);
+//   query L: P and E tie under every cost: P@1 1/2, AP 3/4;   E has no relevant item: skipped.
+// So deep-match is P@1 0.25, mAP 0.625 for dtw and mean-min, and 0.5, 0.75 for subsequence.
+TEST(RetrievalCli, EvalRetrievalMatchCostChangesTheRanking) {
+  const Trained& t = trained();
+  const fs::path dir = t.dir / "match_cost";
+  fs::create_directories(dir);
+  {
+    std::ifstream in(fs::path(DEEPSIG_SAMPLE_DIR) / "cmu/amc/02_01.amc");
+    std::ofstream out(dir / "02_90.amc");
+    std::string line;
+    // Three header lines, then per frame its number and 29 bone lines.
+    for (int i = 0; i < 3 + 90 * 30 && std::getline(in, line); ++i) out << line << "\n";
+  }
+  fs::copy_file(fs::path(DEEPSIG_SAMPLE_DIR) / "cmu/asf/02.asf", dir / "02.asf", fs::copy_options::overwrite_existing);
+  {
+    std::ofstream labels(dir / "prefix.tsv");
+    labels << "file\tclass\n";
+    labels << (dir / "02_90.amc").string() << "\ta\n";
+    labels << (fs::path(DEEPSIG_SAMPLE_DIR) / "cmu/amc/02_01.amc").string() << "\ta\n";
+    labels << (dir / "02_90.amc").string() << "\tb\n";
+  }
+  // --fit: the baselines are fitted on the sample's automatic segments, not on these three rows.
+  const std::string base = "eval retrieval --model " + t.model + " --labels " + quoted(dir / "prefix.tsv") + " --fit " +
+                           sample("cmu/amc") + " --json --match-segments windows:0.25s:0.25s --match-cost ";
+  struct Case {
+    const char* cost;
+    double p_at_1, map;
+  };
+  for (const Case& c : {Case{"dtw", 0.25, 0.625}, Case{"subsequence", 0.5, 0.75}, Case{"mean-min", 0.25, 0.625}}) {
+    const CliResult r = run_cli(base + c.cost, dir);
+    ASSERT_EQ(r.status, 0) << c.cost << "\n" << r.err;
+    EXPECT_NE(r.out.find(std::string("\"match_cost\": \"") + c.cost + "\", \"match_parts\": 18, "), std::string::npos)
+        << r.out;  // 3 + 12 (11 windows and the tail) + 3
+    const std::size_t at = r.out.find("{\"name\": \"deep-match\", \"p_at_1\": ");
+    ASSERT_NE(at, std::string::npos) << r.out;
+    EXPECT_EQ(number_after(r.out, "\"queries\": ", at), 2.0) << c.cost << "\n" << r.out;
+    EXPECT_NEAR(number_after(r.out, "\"p_at_1\": ", at), c.p_at_1, 1e-6) << c.cost << "\n" << r.out;
+    EXPECT_NEAR(number_after(r.out, "\"map\": ", at), c.map, 1e-6) << c.cost << "\n" << r.out;
+  }
+  const CliResult bad = run_cli(base + "foo", dir);
+  EXPECT_EQ(bad.status, 1) << bad.err;
+  EXPECT_NE(bad.err.find("deepsig: error: --match-cost must be dtw, subsequence or mean-min, got 'foo'"),
+            std::string::npos)
+      << bad.err;
+}
+
+// Two clips and no --fit: the PCA baseline is fitted on two rows, a rank-1 covariance whose
+// rounding noise once overflowed symmetric_eigen's reflector and aborted the command
+// ("malloc(): invalid size"; tests/math/test_eigen.cpp has the matrix).
+TEST(RetrievalCli, EvalRetrievalOnTwoClipsFitsItsBaselines) {
+  const Trained& t = trained();
+  const fs::path dir = t.dir / "two_clips";
+  fs::create_directories(dir);
+  {
+    std::ofstream labels(dir / "two.tsv");
+    labels << "file\tclass\n";
+    labels << (fs::path(DEEPSIG_SAMPLE_DIR) / "cmu/amc/02_01.amc").string() << "\ta\n";
+    labels << (fs::path(DEEPSIG_SAMPLE_DIR) / "cmu/amc/02_03.amc").string() << "\ta\n";
+  }
+  const CliResult r = run_cli("eval retrieval --model " + t.model + " --labels " + quoted(dir / "two.tsv") + " --json", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::size_t at = r.out.find("{\"name\": \"pcasign\", \"p_at_1\": ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  EXPECT_EQ(number_after(r.out, "\"p_at_1\": ", at), 1.0) << r.out;  // the other clip is the only one
+}
+
+// --segments windows:LEN:HOP in seconds (train, index, query): each clip resolves them with its
+// own frame rate, so at 120 fps windows:1s:0.25s is windows:120:30 (the same model and the
+// same database, byte for byte) and at --fps 60 it is windows:60:15. Progress lines print the
+// spec as given.
+TEST(RetrievalCli, SegmentsInSeconds) {
+  const Trained& t = trained();
+  const fs::path dir = t.dir / "seconds";
+  fs::create_directories(dir);
+  const std::string train = "train " + sample("cmu/amc") + " --epochs 1 --finetune 0 --denoiser-epochs 0 --seed 5 ";
+  struct Pair {
+    std::string seconds, frames, fps;
+  };
+  for (const Pair& p :
+       {Pair{"windows:1s:0.25s", "windows:120:30", ""}, Pair{"windows:1s:0.25s", "windows:60:15", " --fps 60"}}) {
+    const std::string fps_name = p.fps.empty() ? "120" : "60";
+    const fs::path a = dir / ("s" + fps_name + ".dsm"), b = dir / ("f" + fps_name + ".dsm");
+    const CliResult rs = run_cli(train + "--segments " + p.seconds + p.fps + " -o " + quoted(a), dir);
+    ASSERT_EQ(rs.status, 0) << rs.err;
+    EXPECT_NE(rs.err.find(" clips (" + p.seconds + " segments, positions features)"), std::string::npos) << rs.err;
+    const CliResult rf = run_cli(train + "--segments " + p.frames + p.fps + " -o " + quoted(b), dir);
+    ASSERT_EQ(rf.status, 0) << rf.err;
+    EXPECT_NE(rf.err.find(" clips (" + p.frames + " segments, positions features)"), std::string::npos) << rf.err;
+    ASSERT_TRUE(fs::exists(a));
+    EXPECT_EQ(number_after(rs.err, "train: "), number_after(rf.err, "train: ")) << rs.err << rf.err;
+    EXPECT_GT(number_after(rs.err, "train: "), 0.0) << rs.err;
+    EXPECT_TRUE(slurp(a) == slurp(b)) << p.seconds << p.fps << " and " << p.frames << " trained different models";
+  }
+  // index and query take seconds too.
+  const fs::path ds = dir / "s.dsdb", df = dir / "f.dsdb";
+  const std::string index = "index --model " + t.model + " " + sample("cmu/amc") + " --segments ";
+  CliResult r = run_cli(index + "windows:1s:0.25s -o " + quoted(ds), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find(" clips (windows:1s:0.25s segments), "), std::string::npos) << r.err;
+  r = run_cli(index + "windows:120:30 -o " + quoted(df), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(slurp(ds) == slurp(df)) << "windows:1s:0.25s and windows:120:30 indexed different databases";
+  const std::string query =
+      "query --db " + t.db + " --model " + t.model + " " + sample("cmu/amc/16_15.amc") + " --json --segments ";
+  const CliResult qs = run_cli(query + "windows:1s:0.25s", dir);
+  ASSERT_EQ(qs.status, 0) << qs.err;
+  const CliResult qf = run_cli(query + "windows:120:30", dir);
+  ASSERT_EQ(qf.status, 0) << qf.err;
+  EXPECT_EQ(qs.out, qf.out);
+  EXPECT_EQ(count(qs.out, "\"signature\": "), 12u) << qs.out;  // 471 frames: windows at 0, 30, ..., 330
+}
+
+// Malformed windows are usage errors (status 1) that name the flag and say what is wrong.
+TEST(RetrievalCli, MalformedSegmentWindowsAreUsageErrors) {
+  const Trained& t = trained();
+  struct Case {
+    const char* spec;
+    const char* why;
+  };
+  const std::string expected = "deepsig: error: --segments must be windows:LEN:HOP with LEN and HOP whole frame counts";
+  for (const Case& c : {Case{"windows:1s:3", " (LEN and HOP both in seconds or both in frames)\n"},
+                        Case{"windows:0.5:2", " (a frame count is a whole number; seconds take an s suffix)\n"},
+                        Case{"windows:0s:1s", " (seconds must be positive, at most 1000000)\n"},
+                        Case{"windows:0:30", " (frame counts are 1 to 1000000)\n"}, Case{"windows:1x:2", "\n"}}) {
+    const std::string clip = sample("cmu/amc/02_01.amc");
+    for (const std::string& cmd : {"train " + clip + " --epochs 1 -o " + quoted(t.dir / "bad.dsm"),
+                                   "index --model " + t.model + " " + clip + " -o " + quoted(t.dir / "bad.dsdb"),
+                                   "query --db " + t.db + " --model " + t.model + " " + clip}) {
+      const CliResult r = run_cli(cmd + " --segments " + c.spec, t.dir);
+      EXPECT_EQ(r.status, 1) << cmd << " " << c.spec << "\n" << r.err;
+      EXPECT_EQ(r.err.rfind(expected, 0), 0u) << c.spec << "\n" << r.err;
+      EXPECT_NE(r.err.find(std::string("got '").append(c.spec).append("'").append(c.why)), std::string::npos)
+          << c.spec << "\n" << r.err;
+    }
+  }
+  EXPECT_FALSE(fs::exists(t.dir / "bad.dsm"));
+  EXPECT_FALSE(fs::exists(t.dir / "bad.dsdb"));
+}
+
 TEST(RetrievalCli, TheSharedCorpusEndToEnd) {
   const char* data = std::getenv("DEEPSIG_DATA");
   if (data == nullptr) GTEST_SKIP() << "DEEPSIG_DATA is not set: the shared corpus run is skipped";

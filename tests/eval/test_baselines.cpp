@@ -10,7 +10,6 @@
 #include <algorithm>
 #include <array>
 #include <bit>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -351,16 +350,14 @@ TEST(ProjectionCoder, ShapesAreValidated) {
   EXPECT_THROW((void)pca.encode(one), deepsig::training_error);
 }
 
-TEST(PcaSignCoder, FitTime750Features) {
-  // The paper's largest channel input: 750 features; 2000 training segments.
+TEST(PcaSignCoder, Fits750Features) {
+  // The paper's largest channel input: 750 features; 2000 training segments. Unit tests assert
+  // no times.
   const Matrix<float> x = gaussian(2000, 750, 50);
   PcaSignCoder pca;
   const Views ch = {x.view()};
-  const auto t0 = std::chrono::steady_clock::now();
   pca.fit(ch, 32);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("PcaSignCoder::fit 2000 x 750, 32 bits: %.3f s\n", seconds);
-  EXPECT_LT(seconds, 30.0);
+  for (std::size_t i = 1; i < pca.eigenvalues(0).size(); ++i) EXPECT_LE(pca.eigenvalues(0)[i], pca.eigenvalues(0)[i - 1]);
   EXPECT_EQ(pca.eigenvalues(0).size(), 32u);
 }
 

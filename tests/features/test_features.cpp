@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -99,6 +100,61 @@ TEST(Features, SkeletonSizeIsTheRestPoseHeight) {
   const double h = skeleton_size(walk().skeleton);
   EXPECT_GT(h, 25.0);
   EXPECT_LT(h, 40.0);
+}
+
+// A small BVH rig, upright: a dummy root on the floor (optional), Hips at `hips` (its OFFSET, which
+// its position channels replace: where the take starts in the room), a spine and one leg.
+std::string small_rig(bool dummy, const std::string& hips) {
+  std::string t = "HIERARCHY\n";
+  if (dummy) t.append("ROOT joint_Root\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n JOINT Hips\n");
+  else t.append("ROOT Hips\n");
+  t.append("{\n OFFSET ").append(hips).append("\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n");
+  t.append(" JOINT Spine\n {\n  OFFSET 0 10 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n");
+  t.append("  JOINT Head\n  {\n   OFFSET 0 50 0\n   CHANNELS 3 Zrotation Xrotation Yrotation\n   End Site\n   {\n    OFFSET 0 20 0\n   }\n  }\n }\n");
+  t.append(" JOINT UpLeg\n {\n  OFFSET 10 0 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n");
+  t.append("  JOINT Foot\n  {\n   OFFSET 0 -80 0\n   CHANNELS 3 Zrotation Xrotation Yrotation\n   End Site\n   {\n    OFFSET 0 0 15\n   }\n  }\n }\n}\n");
+  if (dummy) t.append("}\n");
+  const std::size_t values = dummy ? 24 : 18;
+  t.append("MOTION\nFrames: 1\nFrame Time: 0.0333333\n");
+  for (std::size_t v = 0; v < values; ++v) t.append(v == 0 ? "0" : " 0");
+  return t.append("\n");
+}
+
+TEST(Features, SkeletonSizeIsMeasuredBelowTheRoot) {
+  const Skeleton plain = parse_bvh(small_rig(false, "0 90 0"), "plain.bvh").skeleton;
+  EXPECT_NEAR(skeleton_size(plain), 160.0, 1e-9);  // foot (-80) to head end (+80)
+  // Where the take starts in the room does not change it.
+  EXPECT_NEAR(skeleton_size(parse_bvh(small_rig(false, "300 90 -378"), "moved.bvh").skeleton), 160.0, 1e-9);
+  // Below a dummy root on the floor: measured from Hips, whatever its OFFSET (joint 0's extent
+  // would reach down to the floor, or out to the take's start).
+  for (const char* hips : {"0 90 0", "300 90 -378", "0 0 0"}) {
+    const Skeleton s = parse_bvh(small_rig(true, hips), "dummy.bvh").skeleton;
+    ASSERT_EQ(s.joint(1).name, "Hips");
+    EXPECT_NEAR(skeleton_size(s, 1), 160.0, 1e-9) << hips;
+  }
+  EXPECT_THROW((void)skeleton_size(plain, plain.joint_count()), shape_error);
+}
+
+// What docs/features.md says of the Bandai-Namco clips: measured from Hips, every clip's size
+// is one of its two skeletons' (94.2 or 99.2 cm), although 22 of them have their first position
+// in the room as the Hips OFFSET.
+TEST(Features, SkeletonSizeIgnoresWhereTheRootStarts) {
+  const char* data = std::getenv("DEEPSIG_DATA");
+  if (data == nullptr) GTEST_SKIP() << "DEEPSIG_DATA not set; skipping the Bandai size test";
+  const fs::path dir = fs::path(data) / "bandai/bvh";
+  if (!fs::is_directory(dir)) GTEST_SKIP() << dir << " not found";
+  std::size_t checked = 0, far = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() != ".bvh") continue;
+    const Clip c = read_bvh(entry.path());
+    ASSERT_EQ(c.skeleton.joint(1).name, "Hips");
+    const double size = skeleton_size(c.skeleton, 1);
+    EXPECT_TRUE(std::abs(size - 94.2) < 0.1 || std::abs(size - 99.2) < 0.1) << entry.path() << ": " << size;
+    if (norm(c.skeleton.joint(1).offset) > 300.0) ++far;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 86u);
+  EXPECT_EQ(far, 22u);  // the clips that joint 0's reach used to measure at 473 cm
 }
 
 TEST(Features, MovingAndTurningTheClipChangesNothing) {
@@ -306,6 +362,45 @@ TEST(Features, BandaiWalksLeftAndRightWalkForwardFacingAnotherWay) {
     ++checked;
   }
   EXPECT_EQ(checked, 28u);  // 14 walk, 7 walk-left, 7 walk-right
+}
+
+// What docs/evaluation.md says of the Bandai-Namco locomotion clips: every walk, walk-back,
+// walk-left, walk-right, run and dash clip crosses the room, but in four "normal" takes (the
+// issue's 24-frame run among them) the travel is in the dummy `joint_Root`, which the dataset's
+// README calls all zeros, and the `Hips` channels end where they start. Forward kinematics (and
+// so the positions features) sees the travel either way.
+TEST(Features, BandaiFourNormalTakesTravelInTheDummyRoot) {
+  const char* data = std::getenv("DEEPSIG_DATA");
+  if (data == nullptr) GTEST_SKIP() << "DEEPSIG_DATA not set; skipping the Bandai travel test";
+  const fs::path dir = fs::path(data) / "bandai/bvh";
+  if (!fs::is_directory(dir)) GTEST_SKIP() << dir << " not found";
+  const std::vector<std::string> in_root{"dataset-1_run_normal_001.bvh", "dataset-1_dash_normal_001.bvh",
+                                         "dataset-1_walk-back_normal_001.bvh", "dataset-1_walk_normal_002.bvh"};
+  std::size_t checked = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    bool locomotion = false;
+    for (const char* content : {"walk", "walk-back", "walk-left", "walk-right", "run", "dash"}) {
+      locomotion = locomotion || name.rfind(std::string("dataset-1_").append(content).append("_"), 0) == 0;
+    }
+    if (!locomotion) continue;
+    const Clip c = read_bvh(entry.path());
+    const Joint& hips = c.skeleton.joint(1);
+    ASSERT_EQ(hips.name, "Hips");
+    const std::span<const double> first = c.motion.frame(0), last = c.motion.frame(c.motion.frames() - 1);
+    const Vec3 a = forward_kinematics(c.skeleton, first)[1].position;
+    const Vec3 b = forward_kinematics(c.skeleton, last)[1].position;
+    EXPECT_GT(std::hypot(b.x - a.x, b.z - a.z), 100.0) << name;
+    const Vec3 ha = local_translation(hips, first), hb = local_translation(hips, last);
+    const double own = std::hypot(hb.x - ha.x, hb.z - ha.z);
+    if (std::find(in_root.begin(), in_root.end(), name) != in_root.end()) {
+      EXPECT_LT(own, 1.0) << name;
+    } else {
+      EXPECT_GT(own, 100.0) << name;
+    }
+    ++checked;
+  }
+  EXPECT_EQ(checked, 49u);  // 14 walk and 7 of each other content
 }
 
 TEST(Features, RunTimeLayoutGivesTheCompileTimeVelocityWeights) {

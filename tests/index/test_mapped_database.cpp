@@ -2,7 +2,9 @@
 // io/mapped_file.hpp: a mapped database answers every query exactly as the loaded one (masks,
 // weights, batches, exact lookup), copies share the mapping and outlive the original, mutations
 // copy on write, the checksum is checked by load and verify but not by the mapped open, and
-// corrupted or truncated version-2 headers and sections give format_error on both paths.
+// corrupted or truncated version-2 headers and sections give format_error on both paths, and
+// a frame range outside its clip gives the full load's format_error and message whenever a
+// mapped database would hand it out.
 #include <deepsig/index/database.hpp>
 #include <deepsig/io/mapped_file.hpp>
 #include <deepsig/math/random.hpp>
@@ -335,12 +337,22 @@ TEST(MappedDatabase, CorruptedHeadersAndSectionsGiveFormatErrorOnBothPaths) {
   }
   EXPECT_NE(map_message(reseal(good + std::string(64, '\0'))), "(mapped)");
 
-  // Per-segment contents: the full load rejects them; the mapped open does not look, and the
-  // database it gives never reads out of bounds (find_exact refuses an id out of range).
+  // A frame range outside its clip: the full load rejects it; the mapped open does not read it,
+  // and segment() throws the same error for it (more in FrameRangesOutsideTheirClip...).
   std::string b = good;
   put32(b, ranges, 500);  // segment 0's first frame past its last
-  EXPECT_NE(parse_message(reseal(b)).find("segment 0 has frames 500..9"), std::string::npos);
+  EXPECT_EQ(parse_message(reseal(b)), "db.dsdb: error: at byte " + std::to_string(ranges) +
+                                          ": segment 0 has frames 500..9, outside clip 0's " +
+                                          std::to_string(built.clip(built.segment(0).clip).frames) + " frames");
   EXPECT_EQ(map_message(reseal(b)), "(mapped)");
+  try {
+    (void)deepsig::map_database(deepsig::MappedFile::copy_of(reseal(b)), "db.dsdb").segment(0);
+    ADD_FAILURE() << "segment 0 returned";
+  } catch (const deepsig::format_error& e) {
+    EXPECT_EQ(e.what(), parse_message(reseal(b)));
+  }
+  // The other per-segment contents: the full load rejects them; the mapped open does not look,
+  // and the database it gives never reads out of bounds (find_exact refuses an id out of range).
   b = good;
   put32(b, lookup, 1000000);
   EXPECT_NE(parse_message(reseal(b)).find("the lookup table holds segment id 1000000 out of range"), std::string::npos);
@@ -363,6 +375,143 @@ TEST(MappedDatabase, CorruptedHeadersAndSectionsGiveFormatErrorOnBothPaths) {
   put32(b, sig + 4 * (2 * 16), 0xffffffffu);  // segment 0, last word: bits beyond bit 70
   EXPECT_NE(parse_message(reseal(b)).find("segment 0 has signature bits set beyond bit 70"), std::string::npos);
   EXPECT_EQ(map_message(reseal(b)), "(mapped)");
+}
+
+// The message of the format_error that f throws, or "(returned)".
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const deepsig::format_error& e) {
+    return e.what();
+  }
+  return "(returned)";
+}
+
+// A mapped database never returns a segment whose frames lie outside its clip. The mapped open
+// does not read the frame ranges (one pass over them would cost many times the open); every
+// call that hands one out or copies them checks it, with exactly the full load's format_error
+// and message. Files (resealed, so their checksum is valid) with one range past its clip's
+// end, first > last, a clip table that shortens a clip, and clip segment counts that move a
+// segment into a shorter clip: load_database rejects each; map_database opens it, and then
+// segment() of the bad segment, the copy-on-write of add_clip, shrink_to_fit and reserve, and
+// serialize_database all throw that message and leave the database mapped and unchanged,
+// while segment() of every good segment answers. A range ending on its clip's last frame is
+// inside it.
+TEST(MappedDatabase, FrameRangesOutsideTheirClipGiveTheLoadsErrorWhenUsed) {
+  // Clip 0 "a.amc": 20 frames, segments 0..2; clip 1 "b.amc": empty; clip 2 "c.amc": 15 frames,
+  // segments 3..4.
+  MotionDatabase db(2, 8, names(2));
+  const std::vector<std::uint32_t> w3 = {0x0101u, 0x0202u, 0x0303u}, w2 = {0x0404u, 0x0505u};
+  (void)db.add_clip({"a.amc", 30.0, 20}, std::vector<FrameRange>{{0, 9}, {5, 14}, {10, 19}}, w3);
+  (void)db.add_clip({"b.amc", 30.0, 7}, std::vector<FrameRange>{}, std::vector<std::uint32_t>{});
+  (void)db.add_clip({"c.amc", 30.0, 15}, std::vector<FrameRange>{{0, 9}, {5, 14}}, w2);
+  const std::string good = deepsig::serialize_database(db);
+  const std::size_t ranges = section_offset(good, 2);
+  ASSERT_EQ(get64(good, 48 + 16 * 2 + 8), 5u * 8);
+  // Where clip `path`'s u32 frames and u32 segment count are (after its path and f64 fps).
+  const auto clip_fields = [&good](const std::string& path) {
+    const std::size_t at = good.find(path, section_offset(good, 0));
+    EXPECT_NE(at, std::string::npos) << path;
+    return at + path.size() + 8;
+  };
+  const std::size_t a_frames = clip_fields("a.amc"), c_frames = clip_fields("c.amc");
+  ASSERT_EQ(get64(good, a_frames) & 0xffffffffu, 20u);
+  ASSERT_EQ(get64(good, c_frames) & 0xffffffffu, 15u);
+
+  struct Case {
+    const char* what;
+    std::string bytes;
+    std::size_t segment;  // the (first) bad segment
+    std::string message;
+  };
+  std::vector<Case> cases;
+  const auto edit = [&](const char* what, auto&& f, std::size_t segment, const std::string& message) {
+    std::string b = good;
+    f(b);
+    cases.push_back({what, reseal(b), segment,
+                     "db.dsdb: error: at byte " + std::to_string(ranges + 8 * segment) + ": " + message});
+  };
+  edit("last frame one past the clip", [&](std::string& b) { put32(b, ranges + 8 * 4 + 4, 15); }, 4,
+       "segment 4 has frames 5..15, outside clip 2's 15 frames");
+  edit("last frame far past the clip", [&](std::string& b) { put32(b, ranges + 8 * 0 + 4, 0xffffffffu); }, 0,
+       "segment 0 has frames 0..4294967295, outside clip 0's 20 frames");
+  edit("first frame after the last",
+       [&](std::string& b) {
+         put32(b, ranges + 8 * 1, 12);
+         put32(b, ranges + 8 * 1 + 4, 11);
+       },
+       1, "segment 1 has frames 12..11, outside clip 0's 20 frames");
+  edit("two bad segments: the first is named",
+       [&](std::string& b) {
+         put32(b, ranges + 8 * 4, 14);
+         put32(b, ranges + 8 * 4 + 4, 13);
+         put32(b, ranges + 8 * 2 + 4, 20);
+       },
+       2, "segment 2 has frames 10..20, outside clip 0's 20 frames");
+  edit("the clip table says the clip is shorter", [&](std::string& b) { put32(b, a_frames, 19); }, 2,
+       "segment 2 has frames 10..19, outside clip 0's 19 frames");
+  // A segment's clip is not stored per segment but follows from the clips' segment counts (so
+  // no clip id can be out of range): moving segment 2 from clip 0 into clip 2 puts its frames
+  // 10..19 into a clip of 15.
+  edit("the clip table moves a segment into a shorter clip",
+       [&](std::string& b) {
+         put32(b, a_frames + 4, 2);
+         put32(b, c_frames + 4, 3);
+       },
+       2, "segment 2 has frames 10..19, outside clip 2's 15 frames");
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    EXPECT_EQ(parse_message(c.bytes), c.message);
+    ASSERT_EQ(map_message(c.bytes), "(mapped)");
+    MotionDatabase m = deepsig::map_database(deepsig::MappedFile::copy_of(c.bytes), "db.dsdb");
+    EXPECT_EQ(error_of([&] { (void)m.segment(c.segment); }), c.message);
+    std::size_t good_segments = 0;
+    for (std::size_t s = 0; s < m.size(); ++s) {
+      if (error_of([&] { (void)m.segment(s); }) != "(returned)") continue;
+      const deepsig::SegmentInfo info = m.segment(s);
+      EXPECT_LE(info.first, info.last) << s;
+      EXPECT_LT(info.last, m.clip(info.clip).frames) << s;
+      ++good_segments;
+    }
+    EXPECT_EQ(good_segments, std::string(c.what).rfind("two", 0) == 0 ? 3u : 4u);
+    EXPECT_EQ(error_of([&] { (void)deepsig::serialize_database(m); }), c.message);
+    EXPECT_EQ(error_of([&] { m.shrink_to_fit(); }), c.message);
+    EXPECT_EQ(error_of([&] { m.reserve(10); }), c.message);
+    EXPECT_EQ(error_of([&] {
+                (void)m.add_clip({"d.amc", 30.0, 5}, std::vector<FrameRange>{{0, 4}}, std::vector<std::uint32_t>{1u});
+              }),
+              c.message);
+    EXPECT_TRUE(m.is_mapped());
+    EXPECT_EQ(m.clip_count(), 3u);
+    EXPECT_EQ(m.size(), 5u);
+    // Opened by path, the error names the file.
+    const fs::path path = tmp("mapped-bad-range.dsdb");
+    write_bytes(path, c.bytes);
+    const MotionDatabase by_path = deepsig::map_database(path);
+    try {
+      (void)by_path.segment(c.segment);
+      ADD_FAILURE() << "segment " << c.segment << " returned";
+    } catch (const deepsig::format_error& e) {
+      EXPECT_EQ(e.file(), path.string());
+      EXPECT_EQ("db.dsdb: error: " + e.message(), c.message);
+    }
+  }
+
+  // The last frame of a clip is inside it: the mapped database gives every segment and copies
+  // on write.
+  std::string b = good;
+  put32(b, ranges + 8 * 0 + 4, 19);  // segment 0: 0..19 of clip 0's 20 frames
+  b = reseal(b);
+  ASSERT_EQ(parse_message(b), "(parsed)");
+  MotionDatabase m = deepsig::map_database(deepsig::MappedFile::copy_of(b), "db.dsdb");
+  EXPECT_TRUE(m.is_mapped());
+  EXPECT_EQ(m.segment(0), (deepsig::SegmentInfo{0, 0, 19}));
+  for (std::size_t s = 1; s < db.size(); ++s) EXPECT_EQ(m.segment(s), db.segment(s)) << s;
+  EXPECT_EQ(deepsig::serialize_database(m), b);
+  m.shrink_to_fit();
+  EXPECT_FALSE(m.is_mapped());
+  EXPECT_EQ(m.segment(0), (deepsig::SegmentInfo{0, 0, 19}));
 }
 
 TEST(MappedFile, OpenCopyMoveAndErrors) {

@@ -5,7 +5,6 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -214,16 +213,29 @@ TEST(SymmetricEigen, RejectsNonFinite) {
   EXPECT_THROW((void)deepsig::symmetric_eigen(a), deepsig::error);
 }
 
-// The PCA baseline's largest case: 750 x 750, leading 32 pairs. Prints the time; the bound is
-// loose (shared machines, sanitizer builds) and only catches a complexity regression.
-TEST(SymmetricEigen, Size750Top32Timing) {
+// Entries near 1e-160 below the subdiagonal (rounding noise, as a rank-1 covariance of two
+// feature rows leaves after the first reflection) once made the reflector's 2 / (v.v) overflow:
+// the NaN it left sent the QL search past the end of its arrays (an ASan heap overflow, a
+// "malloc(): invalid size" abort in `deepsig eval retrieval` on two clips).
+TEST(SymmetricEigen, NoiseBelowTheSubdiagonalIsTakenAsZero) {
+  const std::size_t n = 6;
+  Matrix<double> a(n, n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) a(i, i) = static_cast<double>(i + 1);
+  for (std::size_t i = 2; i < n; ++i) a(i, 0) = a(0, i) = 1e-160;
+  const SymmetricEigen e = deepsig::symmetric_eigen(a);
+  ASSERT_EQ(e.values.size(), n);
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT_EQ(e.values[i], static_cast<double>(n - i));
+    for (std::size_t c = 0; c < n; ++c) EXPECT_EQ(std::fabs(e.vectors(i, c)), c == n - 1 - i ? 1.0 : 0.0) << i << " " << c;
+  }
+}
+
+// The PCA baseline's largest case: 750 x 750, leading 32 pairs, of rank 200 (so many zero
+// eigenvalues too). Unit tests assert no times.
+TEST(SymmetricEigen, Size750Top32) {
   const std::size_t n = 750;
-  const Matrix<double> a = random_spd(n, 200, 3);  // rank 200: many zero eigenvalues too
-  const auto t0 = std::chrono::steady_clock::now();
+  const Matrix<double> a = random_spd(n, 200, 3);
   const SymmetricEigen eig = deepsig::symmetric_eigen(a, 32);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("symmetric_eigen 750 x 750, top 32: %.3f s\n", seconds);
-  EXPECT_LT(seconds, 20.0);
   expect_valid(a, eig, 1e-12);
 }
 

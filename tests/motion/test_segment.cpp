@@ -1,8 +1,9 @@
-// Tests for motion/segment.hpp: the trivial segmentations, velocity weights from layouts (with
-// and without a velocity_weights member), the weighted speed (hand-computed values, angle
-// wrapping), and auto_segments on synthetic motions whose pauses are known (cuts at the pauses,
-// threshold, discarded short segments, frame-rate independence, determinism, invariants on
-// noise), plus frame-rate independence on a real clip of the repo's sample data.
+// Tests for motion/segment.hpp: the trivial segmentations (covering_windows also against a
+// plain reference), velocity weights from layouts (with and without a velocity_weights
+// member), the weighted speed (hand-computed values, angle wrapping), and auto_segments on
+// synthetic motions whose pauses are known (cuts at the pauses, threshold, discarded short
+// segments, frame-rate independence, determinism, invariants on noise), plus frame-rate
+// independence on a real clip of the repo's sample data.
 #include "deepsig/motion/segment.hpp"
 
 #include <gtest/gtest.h>
@@ -115,6 +116,67 @@ TEST(FixedWindows, WindowsFullyInsideTheClip) {
 TEST(FixedWindows, RejectsZeroLengthOrHop) {
   EXPECT_THROW((void)fixed_windows(10, 0, 1), std::invalid_argument);
   EXPECT_THROW((void)fixed_windows(10, 4, 0), std::invalid_argument);
+}
+
+// covering_windows: fixed_windows plus a tail window ending on the last frame; a clip of at
+// most one window is one part.
+TEST(CoveringWindows, TailWindowEndsOnTheLastFrame) {
+  // 10 frames, 4 every 4: fixed_windows stops at [4, 7]; the tail is [6, 9].
+  EXPECT_EQ(covering_windows(10, 4, 4), (std::vector<FrameRange>{{0, 3}, {4, 7}, {6, 9}}));
+  EXPECT_EQ(covering_windows(11, 4, 3), (std::vector<FrameRange>{{0, 3}, {3, 6}, {6, 9}, {7, 10}}));
+  // The last window already ends on frame frames-1: no tail is added.
+  EXPECT_EQ(covering_windows(10, 4, 3), fixed_windows(10, 4, 3));
+  EXPECT_EQ(covering_windows(10, 4, 3), (std::vector<FrameRange>{{0, 3}, {3, 6}, {6, 9}}));
+  // A hop longer than the window leaves gaps between windows, but the end is still covered.
+  EXPECT_EQ(covering_windows(10, 2, 5), (std::vector<FrameRange>{{0, 1}, {5, 6}, {8, 9}}));
+  EXPECT_EQ(covering_windows(10, 4, std::numeric_limits<std::size_t>::max()),
+            (std::vector<FrameRange>{{0, 3}, {6, 9}}));
+  // At 120 fps, windows:1s:0.25s (120 every 30) of the 343-frame sample clip 02_01: 8 + the tail.
+  const std::vector<FrameRange> w = covering_windows(343, 120, 30);
+  ASSERT_EQ(w.size(), 9u);
+  EXPECT_EQ(w[7], (FrameRange{210, 329}));
+  EXPECT_EQ(w[8], (FrameRange{223, 342}));
+}
+
+TEST(CoveringWindows, AShortClipIsOnePart) {
+  EXPECT_EQ(covering_windows(3, 4, 1), (std::vector<FrameRange>{{0, 2}}));  // fixed_windows: none
+  EXPECT_TRUE(fixed_windows(3, 4, 1).empty());
+  EXPECT_EQ(covering_windows(4, 4, 1), (std::vector<FrameRange>{{0, 3}}));
+  EXPECT_EQ(covering_windows(1, 120, 30), (std::vector<FrameRange>{{0, 0}}));
+  EXPECT_TRUE(covering_windows(0, 4, 1).empty());
+}
+
+TEST(CoveringWindows, MatchesAPlainReference) {
+  // The reference: windows at 0, hop, 2 hop, ... while they fit, then [frames-length,
+  // frames-1] unless the last one already ends there; one part [0, frames-1] for a short clip.
+  auto reference = [](std::size_t frames, std::size_t length, std::size_t hop) {
+    std::vector<FrameRange> out;
+    if (frames == 0) return out;
+    if (frames <= length) return std::vector<FrameRange>{{0, static_cast<std::uint32_t>(frames - 1)}};
+    for (std::size_t at = 0; at + length <= frames; at += hop)
+      out.push_back({static_cast<std::uint32_t>(at), static_cast<std::uint32_t>(at + length - 1)});
+    if (out.back().last != frames - 1)
+      out.push_back({static_cast<std::uint32_t>(frames - length), static_cast<std::uint32_t>(frames - 1)});
+    return out;
+  };
+  for (std::size_t frames = 0; frames <= 40; ++frames) {
+    for (std::size_t length = 1; length <= 9; ++length) {
+      for (std::size_t hop = 1; hop <= 11; ++hop) {
+        const std::vector<FrameRange> w = covering_windows(frames, length, hop);
+        EXPECT_EQ(w, reference(frames, length, hop)) << frames << " " << length << " " << hop;
+        if (frames == 0) continue;
+        // Every window lies inside the clip and the last one ends on the last frame.
+        ASSERT_FALSE(w.empty());
+        EXPECT_EQ(w.back().last, frames - 1);
+        for (const FrameRange& r : w) EXPECT_LE(r.last, frames - 1);
+      }
+    }
+  }
+}
+
+TEST(CoveringWindows, RejectsZeroLengthOrHop) {
+  EXPECT_THROW((void)covering_windows(10, 0, 1), std::invalid_argument);
+  EXPECT_THROW((void)covering_windows(10, 4, 0), std::invalid_argument);
 }
 
 // ---- velocity weights ------------------------------------------------------------------------

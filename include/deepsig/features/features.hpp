@@ -4,7 +4,8 @@
 // three steps:
 //   * the root: the joint of the layout's first translation DOF (CMU's `root`; `Hips` on a
 //     rig with a motionless dummy root above it, such as Bandai-Namco's `joint_Root`), or
-//     joint 0 when the layout has no translation. Joints above it are taken to be at rest.
+//     joint 0 when the layout has no translation. Joints above it are not features; `positions`
+//     see their motion through forward kinematics, `angles` read the root's own channels only.
 //   * spatial relocation: the segment starts at the origin, facing a fixed direction. The
 //     heading of the first frame is the yaw of the root's rest frame, taken from the horizontal
 //     projections of its x and z axes together (so it stays defined when the body lies on its
@@ -30,8 +31,9 @@
 //     other joint relative to the root of its own frame; all turned by the first frame's
 //     heading and divided by the skeleton's size, so tall and short actors compare. Width: 3 per
 //     joint (12, 12, 12, 12, 15 for CmuLayout).
-// The size of a skeleton (skeleton_size) is the height of its rest pose: the vertical extent of
-// its joints with every DOF at zero (for CMU ASF files and BVH T-poses, feet to head).
+// The size of a skeleton (skeleton_size, taken below the root above) is the height of its rest
+// pose: the vertical extent of the root and the joints below it with every rotation at zero
+// (for CMU ASF files and BVH T-poses, feet to head), wherever the root's offset puts it.
 //
 // Standardization (per column mean and deviation) is not done here: it belongs to the model,
 // which fits it at training time (learn/standardize.hpp).
@@ -84,10 +86,15 @@ struct FeatureSpec {
 /// Values of channel c's unfolded vector: frames * channel_width.
 [[nodiscard]] std::size_t channel_input_size(const LayoutSpec& layout, const FeatureSpec& spec, std::size_t c);
 
-/// The height of a skeleton's rest pose (rest_frame in motion/fk.hpp: rotations 0, each joint
-/// at its offset): the vertical (y) extent of its joint positions. Falls back to the largest distance of a joint from the root when the pose is flat,
-/// and to 1 for a skeleton that is a single point. O(joints).
-[[nodiscard]] double skeleton_size(const Skeleton& s);
+/// The height of the body below joint `root` in the skeleton's rest pose (rest_frame in
+/// motion/fk.hpp: rotations 0, each joint at its offset): the vertical (y) extent of the
+/// positions of `root` and its descendants. Joints above the root (a dummy root on the floor)
+/// and where the root's offset puts it in the room do not count: BVH files whose position
+/// channels are absolute store the take's first position as the root's OFFSET. Falls back to
+/// the largest distance of a joint from the root when the pose is flat (a rig whose rest pose
+/// lies along its bones' x axes), and to 1 for a single point. Throws shape_error if `root` is
+/// not a joint of `s` (an empty skeleton gives 1). O(joints).
+[[nodiscard]] double skeleton_size(const Skeleton& s, std::size_t root = 0);
 
 /// Feature vectors of many segments: one row-major matrix per channel, one row per segment,
 /// rows in the order they were added. The views are valid until the next add.

@@ -67,13 +67,19 @@
 // re-serializes to version 2). map_database checks the whole header, the metadata and clip
 // table (O(clips)) and every section's offset, size and bounds against the file size, and the
 // zero padding, in O(clips + 64) work, and NOT the checksum nor the per-segment contents (that
-// would read the file it exists not to read). So a mapped open never reads out of bounds and
-// never crashes on any file, but a corrupted or crafted file with a valid header can give wrong
-// answers: frame ranges outside their clip, signature bits beyond the signature, or an
-// unsorted lookup (find_exact may then miss matches, and throws format_error for an id out of
-// range instead of reading past the end). `deepsig info --verify` (verify_database) checks a
-// file fully. Every problem throws deepsig::format_error (fuzz/fuzz_database.cpp runs both
-// paths).
+// would read the file it exists not to read). The frame ranges are checked on use instead:
+// segment(id) checks segment id's range against its clip, and the calls that copy or write
+// every range (the copy-on-write of a mutation, serialize_database) check them all, each with
+// the full load's format_error and message ("db.dsdb: error: at byte N: segment 4 has frames
+// 5..15, outside clip 2's 15 frames"), so no MotionDatabase ever returns a segment whose frames
+// lie outside its clip. (Checking them at open would cost O(n) and page in 8 bytes per
+// segment: about 20 ms instead of 0.4 ms to open 10M segments, warm; docs/scale.md.) So a
+// mapped open never reads out of bounds and never crashes on any file, but a corrupted or
+// crafted file with a valid header can give wrong answers: signature bits beyond the
+// signature, or an unsorted lookup (find_exact may then miss matches, and throws format_error
+// for an id out of range instead of reading past the end). `deepsig info --verify`
+// (verify_database) checks a file fully. Every problem throws deepsig::format_error
+// (fuzz/fuzz_database.cpp runs both paths).
 #pragma once
 
 #include <algorithm>
@@ -162,6 +168,8 @@ namespace detail {
 /// (std::shared_ptr) by all copies of one mapped MotionDatabase.
 struct DbMapping {
   MappedFile file;
+  std::string name;           // the source, as map_database named it (for messages)
+  std::size_t ranges_at = 0;  // byte offset of the frame ranges section in the file
   std::span<const std::uint32_t> sigs;
   std::span<const FrameRange> ranges;
   std::span<const std::uint32_t> lookup;
@@ -176,6 +184,7 @@ struct DbFileAccess;
 /// mapping of its file that all copies share (std::shared_ptr), so copies never dangle and the
 /// mapping lives as long as its last copy. Every query works the same either way. The mutating
 /// calls (add_clip, shrink_to_fit, reserve) are copy-on-write: on a mapped database they first
+/// check every frame range against its clip (format_error as load_database, nothing changed),
 /// copy the per-segment arrays into owned storage (O(n), allocates about segment bytes) and
 /// drop this copy's reference to the mapping.
 class MotionDatabase {
@@ -222,7 +231,10 @@ class MotionDatabase {
   [[nodiscard]] const ClipInfo& clip(std::size_t id) const;
   /// The id of the first segment of clip `id` and its segment count (std::out_of_range).
   [[nodiscard]] std::pair<std::uint32_t, std::uint32_t> clip_segments(std::size_t id) const;
-  /// Clip and frames of segment `id` (< size(), else std::out_of_range). O(log clips).
+  /// Clip and frames of segment `id` (< size(), else std::out_of_range). O(log clips). The
+  /// frames are always inside the clip (first <= last < clip(c).frames): on a mapped database,
+  /// whose ranges map_database does not read, a range outside its clip throws format_error
+  /// with load_database's message for that segment.
   [[nodiscard]] SegmentInfo segment(std::size_t id) const;
 
   /// The signature words of segment `id` (std::out_of_range). Allocates W words.
@@ -307,6 +319,10 @@ class MotionDatabase {
     return sig_span()[((id / kBlock) * words_ + w) * kBlock + id % kBlock];
   }
   void unmap();  // copy-on-write: copies mapped storage into the vectors, drops the mapping
+  // format_error for a mapped segment's frame range outside its clip (the full load's message).
+  [[noreturn]] void bad_range(std::size_t id, std::size_t clip, FrameRange fr) const;
+  // Checks every frame range of a mapped database as the full load does (no-op when owned).
+  void check_mapped_ranges() const;
   void check_id(std::size_t id, const char* what) const;
   void check_query(std::span<const std::uint32_t> query, const char* what) const;
   void append_signatures(std::span<const std::uint32_t> words, std::size_t count);
@@ -338,6 +354,8 @@ class MotionDatabase {
 };
 
 /// The database file bytes (format version 2, see the header comment). Allocates the file.
+/// Throws format_error (load_database's message) if `db` is mapped from a file with a frame
+/// range outside its clip, so it never writes a file the full load rejects for that.
 [[nodiscard]] std::string serialize_database(const MotionDatabase& db);
 
 /// Parses database bytes; `file` names the source in messages. Throws format_error for anything
@@ -345,7 +363,8 @@ class MotionDatabase {
 /// mismatch: stored 0x..., computed 0x... (the file is corrupted)".
 [[nodiscard]] MotionDatabase parse_database(std::string_view bytes, const std::string& file = "<memory>");
 
-/// Writes the database atomically (io/file.hpp). Throws io_error if it cannot be written.
+/// Writes the database atomically (io/file.hpp). Throws io_error if it cannot be written, and
+/// format_error as serialize_database.
 void save_database(const MotionDatabase& db, const std::filesystem::path& path);
 
 /// Reads and parses a database file, checking everything (checksum included). Throws io_error
@@ -355,10 +374,10 @@ void save_database(const MotionDatabase& db, const std::filesystem::path& path);
 /// Opens a database file without reading it: maps it read-only (io/mapped_file.hpp) and points
 /// the returned database's per-segment storage into the mapping; queries page in what they
 /// touch. Checks the header, clip table and section bounds (format_error), but not the
-/// checksum or the per-segment contents (see "Trust" in the header comment). O(clips), no
-/// per-segment work or allocation. A version-1 file, or any file on a big-endian host, is
-/// loaded in full instead (as load_database; is_mapped() is then false). Throws io_error if the
-/// file cannot be opened or mapped.
+/// checksum or the per-segment contents (see "Trust" in the header comment; segment() checks
+/// each frame range on use). O(clips), no per-segment work or allocation. A version-1 file, or
+/// any file on a big-endian host, is loaded in full instead (as load_database; is_mapped() is
+/// then false). Throws io_error if the file cannot be opened or mapped.
 [[nodiscard]] MotionDatabase map_database(const std::filesystem::path& path);
 
 /// As above over an existing mapping or copy (MappedFile::copy_of), which the database keeps;

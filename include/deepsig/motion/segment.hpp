@@ -9,8 +9,9 @@
 // segments "are typically 100 to 200 frames long".
 //
 // Segments are FrameRange values (motion/frame_range.hpp: 0-based, inclusive).
-// This header offers that method (`auto_segments`), and two trivial ones (`whole_clip`,
-// `fixed_windows`). Manual segments come from label tables (io/segment_table.hpp).
+// This header offers that method (`auto_segments`), and three trivial ones (`whole_clip`,
+// `fixed_windows`, `covering_windows`). Manual segments come from label tables
+// (io/segment_table.hpp).
 //
 // The pipeline of auto_segments, every parameter in seconds so that a clip captured at 60 fps
 // is cut at the same times as the same motion at 120 fps (docs/segmentation.md has the
@@ -59,6 +60,18 @@ inline std::vector<FrameRange> whole_clip(std::size_t frames);
 /// Throws std::invalid_argument if length or hop is 0 or frames exceeds 2^32-1.
 /// O(frames / hop); allocates the result.
 inline std::vector<FrameRange> fixed_windows(std::size_t frames, std::size_t length, std::size_t hop);
+
+/// Windows that cover the whole clip, for matching a clip by its parts (eval retrieval
+/// --match-segments): the windows of fixed_windows, plus a tail window
+/// [frames-length, frames-1] when the last of them does not end on frame frames-1, so the
+/// last window ends on the clip's last frame (with hop <= length every frame is in a window).
+/// A clip of at most `length` frames is one window [0, frames-1], shorter than `length` when
+/// frames < length; 0 frames give none. fixed_windows stays as it is (no tail), so segments cut with it
+/// and the databases built from them do not change. Example: covering_windows(10, 4, 4) is
+/// {[0, 3], [4, 7], [6, 9]}.
+/// Throws std::invalid_argument if length or hop is 0 or frames exceeds 2^32-1.
+/// O(frames / hop); allocates the result.
+inline std::vector<FrameRange> covering_windows(std::size_t frames, std::size_t length, std::size_t hop);
 
 // ---- velocity-based automatic segmentation (paper section 4.1) -----------------------------
 

@@ -21,14 +21,25 @@ inline std::size_t channel_input_size(const LayoutSpec& layout, const FeatureSpe
   return channel_width(layout, spec.kind, c) * spec.frames;
 }
 
-inline double skeleton_size(const Skeleton& s) {
+inline double skeleton_size(const Skeleton& s, std::size_t root) {
   if (s.joint_count() == 0) return 1.0;
+  if (root >= s.joint_count()) {
+    throw shape_error("skeleton_size: root joint " + std::to_string(root) + " of a skeleton of " +
+                      std::to_string(s.joint_count()) + " joints");
+  }
   const std::vector<JointTransform> t = forward_kinematics(s, rest_frame(s));
-  double lo = t[0].position.y, hi = lo, reach = 0.0;
-  for (const JointTransform& j : t) {
-    lo = (std::min)(lo, j.position.y);
-    hi = (std::max)(hi, j.position.y);
-    reach = (std::max)(reach, norm(j.position - t[0].position));
+  // The body below the root: the root and its descendants (parents come before children).
+  std::vector<char> below(s.joint_count(), 0);
+  below[root] = 1;
+  const Vec3 at = t[root].position;
+  double lo = at.y, hi = lo, reach = 0.0;
+  for (std::size_t j = root + 1; j < s.joint_count(); ++j) {
+    const std::int32_t parent = s.joint(j).parent;
+    if (parent < 0 || below[static_cast<std::size_t>(parent)] == 0) continue;
+    below[j] = 1;
+    lo = (std::min)(lo, t[j].position.y);
+    hi = (std::max)(hi, t[j].position.y);
+    reach = (std::max)(reach, norm(t[j].position - at));
   }
   // A rest pose whose height is tiny next to its reach is lying flat: use the reach.
   if (hi - lo > 0.25 * reach && hi - lo > 0.0) return hi - lo;
@@ -99,7 +110,6 @@ inline FeatureExtractor::FeatureExtractor(const LayoutSpec& layout, const Featur
   if (spec.frames == 0) throw error("features: a segment needs at least one resampled frame");
   if (spec.kind != FeatureKind::angles && spec.kind != FeatureKind::positions) throw error("features: unknown feature kind");
   for (std::size_t c = 0; c < layout.channels.size(); ++c) widths_.push_back(channel_width(layout, spec.kind, c));
-  size_ = skeleton_size(skeleton);
   is_rotation_.resize(skeleton.dof_count());
   for (std::size_t d = 0; d < skeleton.dof_count(); ++d) is_rotation_[d] = is_rotation(skeleton.dof_kind(d));
   fk_.resize(skeleton.joint_count());
@@ -110,6 +120,7 @@ inline FeatureExtractor::FeatureExtractor(const LayoutSpec& layout, const Featur
     for (const std::uint32_t d : bound_.channel_dofs(c))
       if (!is_rotation_[d] && d < root_dof) root_dof = d;
   root_ = root_dof < skeleton.dof_count() ? static_cast<std::uint32_t>(skeleton.dof_joint(root_dof)) : 0u;
+  size_ = skeleton_size(skeleton, root_);
 }
 
 inline std::vector<std::size_t> FeatureExtractor::input_sizes() const {

@@ -229,6 +229,8 @@ inline SegmentInfo MotionDatabase::segment(std::size_t id) const {
   const auto it = std::upper_bound(clip_first_.begin(), clip_first_.end(), static_cast<std::uint32_t>(id));
   const auto clip_id = static_cast<std::uint32_t>(it - clip_first_.begin() - 1);
   const FrameRange fr = range_span()[id];
+  // A mapped file's ranges are checked here, on use, not at open (see "Trust" in database.hpp).
+  if (fr.first > fr.last || fr.last >= clips_[clip_id].frames) bad_range(id, clip_id, fr);
   return {clip_id, fr.first, fr.last};
 }
 
@@ -351,6 +353,9 @@ inline std::uint32_t MotionDatabase::add_clip(ClipInfo clip, std::span<const Fra
 
 inline void MotionDatabase::unmap() {
   if (!map_) return;
+  // Owned storage holds only checked ranges: a mapped file's are checked before they are copied
+  // (O(n), as the copy), and a bad one throws format_error and leaves this database mapped.
+  check_mapped_ranges();
   const std::shared_ptr<const detail::DbMapping> m = std::move(map_);
   sigs_.assign(m->sigs.begin(), m->sigs.end());
   ranges_.assign(m->ranges.begin(), m->ranges.end());
@@ -898,12 +903,44 @@ struct DbFileAccess {
     return db;
   }
 
+  // "segment 4 has frames 5..15, outside clip 2's 15 frames": the one message for a bad frame
+  // range, from the full load, the mapped segment() and the mapped copy-on-write alike.
+  static std::string range_message(const MotionDatabase& db, std::size_t s, std::size_t c, const FrameRange& fr) {
+    std::string m = "segment ";
+    m.append(std::to_string(s)).append(" has frames ").append(std::to_string(fr.first)).append("..");
+    m.append(std::to_string(fr.last)).append(", outside clip ").append(std::to_string(c)).append("'s ");
+    m.append(std::to_string(db.clips_[c].frames)).append(" frames");
+    return m;
+  }
+
   static void check_range(const BinaryReader& r, std::size_t at, const MotionDatabase& db, std::size_t s,
                           std::size_t c, const FrameRange& fr) {
-    if (fr.first > fr.last || fr.last >= db.clips_[c].frames) {
-      r.fail(at, "segment " + std::to_string(s) + " has frames " + std::to_string(fr.first) + ".." +
-                     std::to_string(fr.last) + ", outside clip " + std::to_string(c) + "'s " +
-                     std::to_string(db.clips_[c].frames) + " frames");
+    if (fr.first > fr.last || fr.last >= db.clips_[c].frames) r.fail(at, range_message(db, s, c, fr));
+  }
+
+  // The version-2 frame ranges section, n x { u32 first, u32 last } at byte `at` of the file
+  // (`ranges` points there), against the clip table already in `db`: every segment's range is
+  // first <= last < its clip's frames, else format_error naming the first bad segment (as
+  // check_range). Shared by the full load and the checks of a mapped database, so all say the
+  // same thing. A segment's clip is not stored per segment (it follows from the clip table's
+  // counts, whose sum read_v2_frame has checked against n), so there is no clip id to check.
+  // O(n), reads 8n bytes, allocates nothing; branch-free within a clip until a bad range shows.
+  static void check_ranges(const BinaryReader& r, const char* ranges, std::size_t at, const MotionDatabase& db,
+                           std::size_t n) {
+    std::size_t s = 0;
+    for (std::size_t c = 0; c < db.clips_.size(); ++c) {
+      const std::size_t end = c + 1 < db.clips_.size() ? db.clip_first_[c + 1] : n;
+      const std::uint32_t frames = db.clips_[c].frames;
+      std::uint32_t bad = 0;
+      for (std::size_t i = s; i < end; ++i) {
+        const std::uint32_t first = db_get_u32(ranges + 8 * i);
+        const std::uint32_t last = db_get_u32(ranges + 8 * i + 4);
+        bad |= static_cast<std::uint32_t>(first > last) | static_cast<std::uint32_t>(last >= frames);
+      }
+      for (; bad != 0 && s < end; ++s) {
+        check_range(r, at + 8 * s, db, s, c, {db_get_u32(ranges + 8 * s), db_get_u32(ranges + 8 * s + 4)});
+      }
+      s = end;
     }
   }
 
@@ -1069,17 +1106,10 @@ struct DbFileAccess {
                    std::to_string(db.channels_ * db.bits_));
       }
     }
-    db.ranges_.resize(n);
     const char* range_bytes = bytes.data() + layout.offset[2];
-    std::size_t s = 0;
-    for (std::size_t c = 0; c < db.clips_.size(); ++c) {
-      const std::size_t end = c + 1 < db.clips_.size() ? db.clip_first_[c + 1] : n;
-      for (; s < end; ++s) {
-        const FrameRange fr{db_get_u32(range_bytes + 8 * s), db_get_u32(range_bytes + 8 * s + 4)};
-        check_range(r, static_cast<std::size_t>(layout.offset[2]) + 8 * s, db, s, c, fr);
-        db.ranges_[s] = fr;
-      }
-    }
+    check_ranges(r, range_bytes, static_cast<std::size_t>(layout.offset[2]), db, n);
+    db.ranges_.resize(n);
+    for (std::size_t s = 0; s < n; ++s) db.ranges_[s] = {db_get_u32(range_bytes + 8 * s), db_get_u32(range_bytes + 8 * s + 4)};
     // The lookup table must be exactly the one the signatures imply: a permutation of 0..n-1,
     // strictly increasing by (words, id). O(n W), cheaper than rebuilding it by sorting.
     db.lookup_.resize(n);
@@ -1121,6 +1151,12 @@ struct DbFileAccess {
     DEEPSIG_ASSERT(reinterpret_cast<std::uintptr_t>(file.data()) % kDbAlign == 0);
     auto m = std::make_shared<DbMapping>();
     m->file = std::move(file);  // the bytes stay where they are
+    // The frame ranges are not read here (that would page in 8 bytes per segment, many times
+    // the cost of the rest of the open): segment() checks each one on use, and unmap() and
+    // serialize() check them all, with the full load's message (range_message), so the name and
+    // the section's offset are kept for it.
+    m->name = name;
+    m->ranges_at = static_cast<std::size_t>(layout.offset[2]);
     const char* base = m->file.data();
     const auto n = static_cast<std::size_t>(layout.size[2] / 8);
     if (n != 0) {
@@ -1134,6 +1170,7 @@ struct DbFileAccess {
   }
 
   static std::string serialize(const MotionDatabase& db) {
+    db.check_mapped_ranges();  // never write a frame range the full load would reject
     const std::size_t n = db.size();
     const std::size_t W = db.words_;
     BinaryWriter meta;
@@ -1215,6 +1252,23 @@ struct DbFileAccess {
 };
 
 }  // namespace detail
+
+inline void MotionDatabase::bad_range(std::size_t id, std::size_t clip, FrameRange fr) const {
+  // Owned storage holds only checked ranges (add_clip, the full load, unmap), so only a mapped
+  // file's can be bad; the first branch is defensive.
+  if (!map_) {
+    std::string m = "MotionDatabase::segment: ";
+    throw database_error(m.append(detail::DbFileAccess::range_message(*this, id, clip, fr)));
+  }
+  const BinaryReader r(map_->file.bytes(), map_->name);
+  r.fail(map_->ranges_at + 8 * id, detail::DbFileAccess::range_message(*this, id, clip, fr));
+}
+
+inline void MotionDatabase::check_mapped_ranges() const {
+  if (!map_) return;
+  const BinaryReader r(map_->file.bytes(), map_->name);
+  detail::DbFileAccess::check_ranges(r, map_->file.data() + map_->ranges_at, map_->ranges_at, *this, size());
+}
 
 inline std::string serialize_database(const MotionDatabase& db) { return detail::DbFileAccess::serialize(db); }
 

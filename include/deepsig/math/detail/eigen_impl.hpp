@@ -18,13 +18,22 @@ inline void householder_tridiagonalize(Matrix<double>& w, std::vector<double>& d
   e.assign(n, 0.0);
   beta.assign(n, 0.0);
   std::vector<double> p(n);
+  // Entries below eps * max|A| are rounding noise. A column whose part below the subdiagonal is
+  // all noise is taken as tridiagonal: a reflector built from it would divide by the square of
+  // a number near 1e-156 and overflow to inf (a rank-1 covariance of two rows did, and the NaN
+  // it left sent the QL search past the end of d).
+  double largest = 0.0;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j) largest = (std::max)(largest, std::fabs(w(i, j)));
+  const double noise = 0x1.0p-52 * largest;
+  const double negligible = noise * noise;
   for (std::size_t k = 0; k + 2 < n; ++k) {
     const std::size_t m = n - k - 1;
     d[k] = w(k, k);
     double* x = &w(k, k + 1);  // row k equals column k: the trailing block is kept symmetric
     double sigma = 0.0;
     for (std::size_t i = 1; i < m; ++i) sigma += x[i] * x[i];
-    if (sigma == 0.0) {  // already tridiagonal in this column
+    if (sigma <= negligible) {  // already tridiagonal in this column, up to rounding
       e[k] = x[0];
       continue;
     }
@@ -77,11 +86,11 @@ inline void tridiagonal_ql(std::vector<double>& d, std::vector<double>& e, std::
   double f = 0.0, tst1 = 0.0;
   for (std::size_t l = 0; l < n; ++l) {
     tst1 = (std::max)(tst1, std::fabs(d[l]) + std::fabs(e[l]));
+    // The first negligible off-diagonal at or after l. e[n-1] is 0 in exact arithmetic; the
+    // search stops there whatever it holds, so a value that is not finite cannot take it past
+    // the end (it is caught below).
     std::size_t m = l;
-    while (m < n) {  // e[n-1] == 0 stops the search
-      if (std::fabs(e[m]) <= eps * tst1) break;
-      ++m;
-    }
+    while (m + 1 < n && !(std::fabs(e[m]) <= eps * tst1)) ++m;
     if (m > l) {
       int iter = 0;
       do {
@@ -119,6 +128,7 @@ inline void tridiagonal_ql(std::vector<double>& d, std::vector<double>& e, std::
         p = -s * s2 * c3 * el1 * e[l] / dl1;
         e[l] = s * p;
         d[l] = c * p;
+        if (!std::isfinite(e[l]) || !std::isfinite(d[l])) throw error("symmetric_eigen: QL iteration broke down");
       } while (std::fabs(e[l]) > eps * tst1);
     }
     d[l] += f;

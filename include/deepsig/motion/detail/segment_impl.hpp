@@ -105,6 +105,20 @@ inline std::vector<FrameRange> fixed_windows(std::size_t frames, std::size_t len
   return out;
 }
 
+inline std::vector<FrameRange> covering_windows(std::size_t frames, std::size_t length, std::size_t hop) {
+  if (length == 0) throw std::invalid_argument("covering_windows: length must be at least 1");
+  if (hop == 0) throw std::invalid_argument("covering_windows: hop must be at least 1");
+  detail::check_frame_count(frames, "covering_windows");
+  if (frames == 0) return {};
+  if (frames <= length) return {FrameRange{0, static_cast<std::uint32_t>(frames - 1)}};
+  std::vector<FrameRange> out = fixed_windows(frames, length, hop);
+  // frames > length, so fixed_windows gave at least the window at 0.
+  if (out.back().last != frames - 1) {
+    out.push_back({static_cast<std::uint32_t>(frames - length), static_cast<std::uint32_t>(frames - 1)});
+  }
+  return out;
+}
+
 template <SkeletonLayout L>
 VelocityWeights velocity_weights(const LayoutMap<L>& map) {
   if constexpr (HasVelocityWeights<L>) static_assert(velocity_weights_are_valid<L>());
