@@ -233,6 +233,18 @@ TEST(BvhRead, NamesKeepInnerBlanksAndNonUtf8Bytes) {
             "names.bvh:9:33: error: joint 'Upper \\xfcChest' declares 3 channels but lists 2; found end of line");
 }
 
+// A name that would end in a standalone "{" after the block's brace is taken off: the writer
+// could not tell it from the brace (found by fuzz_bvh: `JOINT L<tab>{<tab>{` read as 'L\t{').
+TEST(BvhRead, ASecondBraceAfterAJointNameIsAnError) {
+  const std::string tab = replace_all(std::string(kSmall), "\tJOINT Chest\n\t{\n", "\tJOINT L\t{\t{\n");
+  EXPECT_EQ(parse_message(tab, "brace.bvh"), "brace.bvh:6:10: error: joint 'L\\x09{' has a second '{' after its name");
+  const std::string spaces = replace_all(std::string(kSmall), "\tJOINT Chest\n\t{\n", "\tJOINT Chest { {\n");
+  EXPECT_EQ(parse_message(spaces, "brace.bvh"), "brace.bvh:6:14: error: joint 'Chest {' has a second '{' after its name");
+  // One brace on the name's line still opens the block.
+  const std::string one = replace_all(std::string(kSmall), "\tJOINT Chest\n\t{\n", "\tJOINT Chest {\n");
+  EXPECT_EQ(deepsig::parse_bvh(one, "one.bvh").skeleton.joint(1).name, "Chest");
+}
+
 // ---- exact messages for malformed files (tests/data/bad/) ----------------------------------
 
 struct BadFile {

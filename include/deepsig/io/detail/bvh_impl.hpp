@@ -247,6 +247,11 @@ inline void bvh_parse_hierarchy(TextCursor& cur, RawSkeleton& raw) {
         cur.fail_at(keyword_pos + keyword.size(),
                     "expected a joint name after " + quote_token(keyword) + ", found end of line");
       }
+      if (name.back() == '{' && (name.size() == 1 || TextCursor::is_blank(name[name.size() - 2]))) {
+        // `JOINT L { {`: the name would end in a standalone "{", which no writer can tell
+        // from the brace that opens the block.
+        cur.fail_at(cur.offset_of(name) + name.size() - 1, "joint " + quote_token(name) + " has a second '{' after its name");
+      }
       const auto [it, inserted] = seen_names.emplace(name, cur.offset_of(name));
       if (!inserted) {
         const TextPosition first = text_position(text, it->second);
