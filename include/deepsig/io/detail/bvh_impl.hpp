@@ -140,6 +140,12 @@ inline std::string bvh_block_name(const RawSkeleton& raw, const BvhOpenBlock& bl
   return "End Site of joint " + quote_token(raw.joints[static_cast<std::size_t>(j.parent)].name);
 }
 
+/// True if `name` ends in a "{" that stands alone (`Hips {`, `{`): the brace that opens a
+/// joint's block when it follows the name on its line, so no joint name may end that way.
+inline bool bvh_ends_in_brace(std::string_view name) noexcept {
+  return !name.empty() && name.back() == '{' && (name.size() == 1 || TextCursor::is_blank(name[name.size() - 2]));
+}
+
 /// Reads a joint name: the rest of the line without surrounding blanks. A trailing "{" that
 /// stands alone (`JOINT Hips {`) opens the block; returns true in `brace` then.
 inline std::string_view bvh_read_name(TextCursor& cur, bool& brace) {
@@ -151,7 +157,7 @@ inline std::string_view bvh_read_name(TextCursor& cur, bool& brace) {
   };
   name = trim(name);
   brace = false;
-  if (!name.empty() && name.back() == '{' && (name.size() == 1 || TextCursor::is_blank(name[name.size() - 2]))) {
+  if (bvh_ends_in_brace(name)) {
     brace = true;
     name = trim(name.substr(0, name.size() - 1));
   }
@@ -247,7 +253,7 @@ inline void bvh_parse_hierarchy(TextCursor& cur, RawSkeleton& raw) {
         cur.fail_at(keyword_pos + keyword.size(),
                     "expected a joint name after " + quote_token(keyword) + ", found end of line");
       }
-      if (name.back() == '{' && (name.size() == 1 || TextCursor::is_blank(name[name.size() - 2]))) {
+      if (bvh_ends_in_brace(name)) {
         // `JOINT L { {`: the name would end in a standalone "{", which no writer can tell
         // from the brace that opens the block.
         cur.fail_at(cur.offset_of(name) + name.size() - 1, "joint " + quote_token(name) + " has a second '{' after its name");
@@ -517,7 +523,7 @@ inline bool bvh_writable_name(std::string_view name) noexcept {
   if (name.empty()) return false;
   if (TextCursor::is_blank(name.front()) || TextCursor::is_blank(name.back())) return false;
   if (name.find_first_of("\r\n") != std::string_view::npos) return false;
-  if (name.back() == '{' && (name.size() == 1 || TextCursor::is_blank(name[name.size() - 2]))) return false;
+  if (bvh_ends_in_brace(name)) return false;
   return true;
 }
 
