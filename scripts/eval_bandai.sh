@@ -2,7 +2,9 @@
 # The Bandai-Namco evaluation of docs/evaluation.md ("Another studio's rig"): a starter layout
 # written by `deepsig layout` (unedited), retrieval over the contents with at least 5 clips (each
 # clip one segment) for a model trained on the Bandai clips and for the CMU positions model read
-# through the Bandai layout, and the two cross-rig queries against the CMU corpus.
+# through the Bandai layout, and the two cross-rig queries against the CMU corpus; then the same
+# with the root's path as a sixth channel (`deepsig layout --path-channel`, and for CMU
+# examples/layouts/cmu62_path.layout), also on HDM05 and the CMU exercises.
 # The Bandai clips are non-commercial (CC BY-NC 4.0): they are read from $DEEPSIG_DATA, never copied.
 # usage: scripts/eval_bandai.sh [OUT_DIR]   (needs DEEPSIG_DATA and a built deepsig)
 set -euo pipefail
@@ -32,21 +34,23 @@ echo "== protocol 1: trained on the Bandai clips"
 echo "== protocol 2: the CMU positions model through the Bandai layout"
 "$deepsig" eval retrieval --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" --labels "$out/labels5.tsv" "${match[@]}"
 skipped_ok "$deepsig" index --model "$out/cmu_pos.dsm" "$DEEPSIG_DATA/cmu/amc" -o "$out/cmu_pos.dsdb"
-# The contents walk, walk-left and walk-right differ only in the direction the actor faces in the
-# room (walk-left turns left, then walks forward), which the features remove: also with the three
-# merged into one "walk".
+# The contents walk, walk-left and walk-right differ mostly in the direction the actor faces in
+# the room, which the features remove (what is left: walk-left travels 4-26 degrees left of its
+# facing, walk-right 14-36 right): also with the three merged into one "walk".
 awk -F'\t' 'BEGIN { OFS = "\t" } NR > 1 && ($2 == "walk-left" || $2 == "walk-right") { $2 = "walk" } { print }' \
   "$out/labels5.tsv" > "$out/labels5_merged.tsv"
 echo "== protocol 1, walk-left and walk-right merged into walk"
 "$deepsig" eval retrieval --model "$out/bandai.dsm" --labels "$out/labels5_merged.tsv" "${match[@]}"
 echo "== protocol 2, walk-left and walk-right merged into walk"
 "$deepsig" eval retrieval --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" --labels "$out/labels5_merged.tsv" "${match[@]}"
-# What each retrieved CMU trial is, from the corpus's trial descriptions.
-describe() {
+# What each retrieved CMU trial is, from the corpus's trial descriptions: one line per result
+# (describe_each), or counted (describe).
+describe_each() {
   grep -o '[^/ ]*\.amc' | sed 's/\.amc$//' | while read -r t; do
     grep -m1 -P "^$t\t" "$DEEPSIG_DATA/cmu/cmu-mocap-index-text.txt" | cut -f2
-  done | sort | uniq -c | sort -rn
+  done
 }
+describe() { describe_each | sort | uniq -c | sort -rn; }
 for q in walk_normal_001 run_normal_001; do
   echo "== cross-rig query: $q against the CMU corpus, automatic segments, top 7 of each"
   "$deepsig" query --db "$out/cmu_pos.dsdb" --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" \
@@ -58,19 +62,61 @@ done
 # of 0.8 s every 0.2 s (96:24 frames at 120 fps, about the length of a Bandai run stride pair):
 # how many of each clip's top 7 are runs or jogs, and how many walks, by the CMU descriptions.
 skipped_ok "$deepsig" index --model "$out/cmu_pos.dsm" "$DEEPSIG_DATA/cmu/amc" --segments windows:96:24 -o "$out/cmu_w96.dsdb"
-echo "== cross-rig: every Bandai run and walk clip as one query, top 7 (runs/jogs and walks by CMU description)"
-for content in run walk; do
-  runs=0 walks=0 results=0
-  for f in "$bandai"/bvh/dataset-1_"$content"_*.bvh; do
-    got=$("$deepsig" query --db "$out/cmu_w96.dsdb" --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" "$f" \
-            -k 7 --segments clip | grep -o '[^/ ]*\.amc' | sed 's/\.amc$//' | while read -r t; do
-            grep -m1 -P "^$t\t" "$DEEPSIG_DATA/cmu/cmu-mocap-index-text.txt" | cut -f2; done)
-    r=$(grep -ci -E 'run|jog' <<< "$got" || true); w=$(grep -ci walk <<< "$got" || true)
-    echo "$(basename "$f" .bvh): $r runs, $w walks of 7"
-    runs=$((runs + r)) walks=$((walks + w)) results=$((results + 7))
+# cross_rig DB MODEL LAYOUT: each run and walk clip as one query, top 7, counted by description.
+cross_rig() {
+  for content in run walk; do
+    runs=0 walks=0 results=0
+    for f in "$bandai"/bvh/dataset-1_"$content"_*.bvh; do
+      got=$("$deepsig" query --db "$1" --model "$2" --layout "$3" "$f" -k 7 --segments clip | describe_each)
+      r=$(grep -ci -E 'run|jog' <<< "$got" || true); w=$(grep -ci walk <<< "$got" || true)
+      echo "$(basename "$f" .bvh): $r runs, $w walks of 7"
+      runs=$((runs + r)) walks=$((walks + w)) results=$((results + 7))
+    done
+    echo "-- $content clips: $runs runs and $walks walks of $results results"
   done
-  echo "-- $content clips: $runs runs and $walks walks of $results results"
-done
-# The picture of docs/evaluation.md: run_angry_001, whose 4 runs of 7 are the median of the 7 run clips.
+}
+echo "== cross-rig: every Bandai run and walk clip as one query, top 7 (runs/jogs and walks by CMU description)"
+cross_rig "$out/cmu_w96.dsdb" "$out/cmu_pos.dsm" "$out/bandai.layout"
+# The picture of docs/evaluation.md: run_angry_001, whose 2 runs of 7 are the median of the 7 run clips.
 "$deepsig" query --db "$out/cmu_w96.dsdb" --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" \
   "$bandai/bvh/dataset-1_run_angry_001.bvh" -k 7 --segments clip --stick "$out/run_angry_001.svg"
+
+# ---- The root's path as a sixth channel (docs/evaluation.md, "The root's path as a channel") ----
+"$deepsig" layout "$bandai/bvh/dataset-1_bow_active_001.bvh" --name bandai22_path --path-channel -o "$out/bandai_path.layout"
+"$deepsig" train "$bandai/bvh" --layout "$out/bandai_path.layout" --segments windows:30:8 -o "$out/bandai_path.dsm"
+skipped_ok "$deepsig" train "$DEEPSIG_DATA/cmu/amc" --layout examples/layouts/cmu62_path.layout -o "$out/cmu_path.dsm"
+for labels in labels5 labels5_merged; do
+  echo "== path channel, protocol 1 ($labels)"
+  "$deepsig" eval retrieval --model "$out/bandai_path.dsm" --labels "$out/$labels.tsv" "${match[@]}" --per-label
+  echo "== path channel, protocol 2 ($labels)"
+  "$deepsig" eval retrieval --model "$out/cmu_path.dsm" --layout "$out/bandai_path.layout" --labels "$out/$labels.tsv" \
+    "${match[@]}" --per-label
+done
+# The path channel weighted up (eq. 5 weights 1 for the five body channels, W for the path).
+# These weights were chosen by looking at these labels: an upper bound, not a held-out score.
+for w in 2 3 5 8; do
+  for labels in labels5 labels5_merged; do
+    for model in bandai_path cmu_path; do
+      printf '== path weight %s, %s, %s: ' "$w" "$model" "$labels"
+      "$deepsig" eval retrieval --model "$out/$model.dsm" --layout "$out/bandai_path.layout" --labels "$out/$labels.tsv" \
+        "${match[@]}" --weights "1,1,1,1,1,$w" --json 2>/dev/null | grep -o '"name": "deep[a-z-]*", "p_at_1": [0-9.]*, "p_at_7": [0-9.]*' \
+        | sed 's/"name": //; s/"p_at_1": [0-9.]*, "p_at_7": //' | tr '\n' ' '
+      echo
+    done
+  done
+done
+# The same six-channel CMU model on the other labelled sets, against the five-channel one.
+echo "== HDM05 (protocol 1): five channels, then the path channel"
+"$deepsig" eval retrieval --model "$out/cmu_pos.dsm" --labels "$DEEPSIG_DATA/hdm05/labels.tsv" \
+  --fit "$DEEPSIG_DATA/cmu/amc" --segments windows:120:30 --per-label
+"$deepsig" eval retrieval --model "$out/cmu_path.dsm" --labels "$DEEPSIG_DATA/hdm05/labels.tsv" \
+  --fit "$DEEPSIG_DATA/cmu/amc" --segments windows:120:30 --per-label
+echo "== CMU exercises (protocol 1): five channels, then the path channel"
+for model in cmu_pos cmu_path; do
+  "$deepsig" eval retrieval --model "$out/$model.dsm" --labels "$DEEPSIG_DATA/cmu/labels/mocap6/segments.tsv" \
+    --asf "$DEEPSIG_DATA/cmu/asf/14.asf" --fit "$DEEPSIG_DATA/cmu/amc" --segments windows:120:30
+done
+# Cross-rig with the path channel: every Bandai run and walk clip against CMU windows of 0.8 s.
+skipped_ok "$deepsig" index --model "$out/cmu_path.dsm" "$DEEPSIG_DATA/cmu/amc" --segments windows:96:24 -o "$out/cmu_path_w96.dsdb"
+echo "== cross-rig with the path channel: every Bandai run and walk clip as one query, top 7"
+cross_rig "$out/cmu_path_w96.dsdb" "$out/cmu_path.dsm" "$out/bandai_path.layout"

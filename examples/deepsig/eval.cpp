@@ -337,11 +337,20 @@ int eval_retrieval(const Args& a) {
     methods.push_back(std::move(m));
   };
   const std::size_t bits = model.bits_per_channel();
+  // --channels and --weights (as for query and match) change the deep codes' distance, eq. 5;
+  // the baselines ignore them.
+  const deepsig::QueryOptions distance = parse_distance_options(a, model);
+  std::vector<double> weights(model.channels(), 1.0);
+  if (!distance.weights.empty()) weights = distance.weights;
+  for (std::size_t c = 0; c < weights.size(); ++c) {
+    if (((distance.channel_mask >> c) & 1u) == 0) weights[c] = 0.0;
+  }
   timed("deep", [&] {
     std::vector<std::uint32_t> w(n * model.words_per_signature());
     model.encode(views, w);
-    return deepsig::evaluate_leave_one_out(n, deepsig::CodeHammingDistance{w, model.words_per_signature()}, set.labels,
-                                           set.groups, threads);
+    return deepsig::evaluate_leave_one_out(
+        n, deepsig::WeightedCodeDistance{w, model.words_per_signature(), bits, weights}, set.labels, set.groups,
+        threads);
   });
   if (set.part_first.size() == n + 1) {
     // Clip matching (index/match.hpp): each evaluated clip is the sequence of its parts'
@@ -352,7 +361,7 @@ int eval_retrieval(const Args& a) {
       const std::size_t words = model.words_per_signature();
       std::vector<std::uint32_t> w(set.parts.rows() * words);
       model.encode(set.parts.views(), w);
-      const deepsig::CodeHammingDistance hamming{w, words};
+      const deepsig::WeightedCodeDistance hamming{w, words, bits, weights};
       const std::vector<double> d = pairwise_matrix(n, threads, [&](std::size_t i, std::size_t j) {
         const std::size_t a0 = set.part_first[i], b0 = set.part_first[j];
         const std::size_t na = set.part_first[i + 1] - a0, nb = set.part_first[j + 1] - b0;
@@ -437,9 +446,16 @@ int eval_retrieval(const Args& a) {
     for (std::size_t i = 0; i < methods.size(); ++i) {
       const auto& m = methods[i];
       std::printf("%s{\"name\": \"%s\", \"p_at_1\": %.6f, \"p_at_7\": %.6f, \"map\": %.6f, \"queries\": %zu, "
-                  "\"seconds\": %.3f}",
+                  "\"seconds\": %.3f, \"per_label\": [",
                   i ? ", " : "", m.name.c_str(), m.scores.p_at_1, m.scores.p_at_7, m.scores.map, m.scores.queries,
                   m.seconds);
+      for (std::size_t l = 0; l < m.scores.per_label.size(); ++l) {
+        const deepsig::LabelScores& ls = m.scores.per_label[l];
+        std::printf("%s{\"label\": %s, \"queries\": %zu, \"p_at_1\": %.6f, \"p_at_7\": %.6f, \"map\": %.6f}",
+                    l ? ", " : "", json_string(set.label_names[static_cast<std::size_t>(ls.label)]).c_str(), ls.queries,
+                    ls.p_at_1, ls.p_at_7, ls.map);
+      }
+      std::printf("]}");
     }
     std::printf("]}\n");
   } else {
@@ -447,6 +463,21 @@ int eval_retrieval(const Args& a) {
     for (const auto& m : methods) {
       std::printf("%-10s %6.3f %6.3f %6.3f %8zu %9.2f\n", m.name.c_str(), m.scores.p_at_1, m.scores.p_at_7,
                   m.scores.map, m.scores.queries, m.seconds);
+    }
+    if (a.flag("per-label")) {
+      // P@7 of each label (rows) for each method (columns): which contents a method misses.
+      std::size_t width = 5;
+      for (const std::string& name : set.label_names) width = (std::max)(width, name.size());
+      std::printf("\nP@7 per label\n%-*s %7s", static_cast<int>(width), "label", "queries");
+      for (const auto& m : methods) std::printf(" %10s", m.name.c_str());
+      std::printf("\n");
+      for (std::size_t l = 0; l < methods.front().scores.per_label.size(); ++l) {
+        const deepsig::LabelScores& first = methods.front().scores.per_label[l];
+        std::printf("%-*s %7zu", static_cast<int>(width), set.label_names[static_cast<std::size_t>(first.label)].c_str(),
+                    first.queries);
+        for (const auto& m : methods) std::printf(" %10.3f", m.scores.per_label[l].p_at_7);
+        std::printf("\n");
+      }
     }
   }
   return 0;
@@ -799,6 +830,11 @@ int eval_match(const Args& a) {
 int cmd_eval(const Args& a) {
   if (a.positional.empty()) throw usage_error("eval needs 'retrieval', 'correlation', 'match' or 'reconstruction'");
   const std::string what = a.positional[0];
+  if (what != "retrieval") {
+    for (const char* only : {"channels", "weights", "match-segments", "match-cost", "per-label"}) {
+      if (a.value(only) || a.flag(only)) throw usage_error(std::string("--").append(only).append(" applies to eval retrieval only"));
+    }
+  }
   if (what == "retrieval") {
     if (a.positional.size() != 1) throw usage_error("eval retrieval takes no DATA (use --labels)");
     return eval_retrieval(a);

@@ -312,23 +312,27 @@ std::string cpp_layout(const deepsig::LayoutSpec& s) {
   out += "  }};\n  static constexpr std::array<std::uint16_t, " + std::to_string(dofs.size()) +
          "> channel_dofs = deepsig::dof_indices(dofs, dofs);\n";
   auto channels = [&](const char* member, bool joints) {
-    out += std::string("  static constexpr std::array<deepsig::ChannelDef, ") + std::to_string(s.channels.size()) + "> " + member +
-           " = deepsig::make_channels(std::array<deepsig::ChannelSpec, " + std::to_string(s.channels.size()) + ">{{\n      ";
-    for (const auto& ch : s.channels)
-      out += "{" + cpp_string(ch.name) + ", " + std::to_string(joints ? ch.joints.size() : ch.dofs.size()) + "}, ";
+    // append, not operator+: GCC 12 reports a false -Wrestrict on the temporaries here.
+    const std::string count = std::to_string(s.channels.size());
+    out.append("  static constexpr std::array<deepsig::ChannelDef, ").append(count).append("> ").append(member);
+    out.append(" = deepsig::make_channels(std::array<deepsig::ChannelSpec, ").append(count).append(">{{\n      ");
+    for (const auto& ch : s.channels) {
+      out.append("{").append(cpp_string(ch.name)).append(", ");
+      out.append(std::to_string(joints ? ch.joints.size() : ch.dofs.size())).append("}, ");
+    }
     out += "}});\n";
   };
   channels("channels", false);
   out += "  static constexpr std::array<float, " + std::to_string(dofs.size()) + "> velocity_weights{{";
   for (const auto& ch : s.channels)
-    for (const float w : ch.velocity_weights) out += (w == 0.0f ? std::string("0.0f") : std::to_string(w) + "f") + ", ";
+    for (const float w : ch.velocity_weights) out.append(w == 0.0f ? std::string("0.0f") : std::to_string(w) + "f").append(", ");
   out += "}};\n";
   if (s.has_joints()) {
     std::size_t n = 0;
     for (const auto& ch : s.channels) n += ch.joints.size();
     out += "  static constexpr std::array<std::string_view, " + std::to_string(n) + "> channel_joints{{\n     ";
     for (const auto& ch : s.channels)
-      for (const auto& j : ch.joints) out += " " + cpp_string(j) + ",";
+      for (const auto& j : ch.joints) out.append(" ").append(cpp_string(j)).append(",");
     out += "\n  }};\n";
     channels("joint_channels", true);
   }
@@ -399,12 +403,17 @@ int cmd_layout(const Args& a) {
     for (char& c : name)
       if (c == ' ' || c == '\t' || c == '#') c = '_';
   }
-  const Starter st = starter_layout(l.clip.skeleton, l.clip.motion, name);
+  Starter st = starter_layout(l.clip.skeleton, l.clip.motion, name);
   if (!st.missing.empty()) {
     std::string m;
     for (const auto& x : st.missing) m += (m.empty() ? "" : ", ") + x;
     throw input_error(file + ": could not recognise the joints for: " + m +
                       " (write the layout by hand: docs/layout.md; `deepsig info --joints " + file + "` lists the joints)");
+  }
+  if (a.flag("path-channel")) {
+    // The root's translations and its joint leave the torso for a channel of their own.
+    st.spec = deepsig::with_path_channel(std::move(st.spec));
+    st.notes.push_back("# path: the root's translations and trajectory are their own channel, 'path' (--path-channel)");
   }
   // The result must bind to the file it came from.
   (void)deepsig::BoundLayout(st.spec, l.clip.skeleton, true);
@@ -421,7 +430,7 @@ int cmd_layout(const Args& a) {
   if (const auto out = a.value("output")) {
     deepsig::write_file_atomic(*out, text);
     std::fprintf(stderr, "wrote %s: layout %s, %zu channels (%zu guesses to check)\n", out->c_str(), st.spec.name.c_str(),
-                 st.spec.channels.size(), st.notes.size());
+                 st.spec.channels.size(), st.notes.size() - (a.flag("path-channel") ? 1 : 0));
   } else {
     std::fputs(text.c_str(), stdout);
   }

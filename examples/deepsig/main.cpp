@@ -50,6 +50,7 @@ constexpr const char* kUsage =
     "                     [--html PAGE.html]\n"
     "       deepsig eval retrieval --model MODEL --labels LABELS.tsv [--fit DATA [--segments SPEC]] [--json]\n"
     "                     [--match-segments auto|windows:LEN:HOP] [--match-cost dtw|subsequence|mean-min]\n"
+    "                     [--channels NAME,...] [--weights W,...] [--per-label]\n"
     "       deepsig eval correlation --model MODEL DATA... [--count 2000] [--seed S] [--json] [--svg PATH]\n"
     "       deepsig eval match --model MODEL --labels LABELS.tsv [--min-segments 2 | --query-segments L]\n"
     "                     [--json]\n"
@@ -60,7 +61,7 @@ constexpr const char* kUsage =
     "                     [--donors 3] [--shortlist 20] [--limit N] [--json]\n"
     "       deepsig info [--json] [--asf FILE] [--fps N] FILE...\n"
     "       deepsig info --joints [--json] [--asf FILE] FILE...\n"
-    "       deepsig layout FILE [-o RIG.layout] [--name NAME] [--cpp] [--asf FILE]\n"
+    "       deepsig layout FILE [-o RIG.layout] [--name NAME] [--cpp] [--path-channel] [--asf FILE]\n"
     "       deepsig convert [--asf FILE] [--fps N] [--force] [--onto RIG.bvh] IN OUT\n"
     "       deepsig export [--faiss OUT.index] [--npy PREFIX] DB.dsdb\n"
     "       deepsig import (--faiss IN.index | --npy PREFIX) -o OUT.dsdb [--like DB.dsdb | --shape CxB]\n"
@@ -107,7 +108,7 @@ int main(int argc, char** argv) {
       return a.flag("joints") ? cli::cmd_joints(a) : cli::cmd_info(a);
     }
     if (command == "layout") {
-      a = cli::parse_args(argc, argv, 2, {"asf", "fps", "output", "name"}, {"cpp"});
+      a = cli::parse_args(argc, argv, 2, {"asf", "fps", "output", "name"}, {"cpp", "path-channel"});
       a.command = "layout";
       return cli::cmd_layout(a);
     }
@@ -160,8 +161,8 @@ int main(int argc, char** argv) {
       a = cli::parse_args(argc, argv, 2,
                           {"model", "labels", "fit", "segments", "count", "seed", "threads", "asf", "fps", "min-segments", "svg",
                            "query-segments", "db", "channel", "blend", "band", "limit", "donors", "shortlist", "layout",
-                           "match-segments", "match-cost"},
-                          {"json"});
+                           "match-segments", "match-cost", "channels", "weights"},
+                          {"json", "per-label"});
       return cli::cmd_eval(a);
     }
   } catch (const cli::usage_error& e) {

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -58,6 +59,15 @@ inline std::string quoted(const fs::path& p) {
   std::string s;
   s.append(1, '"').append(p.string()).append(1, '"');
   return s;
+}
+
+// The number after `key` at or after position `from` in a JSON text, -1 if `key` is not there
+// (std::regex is avoided: GCC 12 reports false -Wmaybe-uninitialized warnings inside it under
+// the sanitizers).
+inline double number_after(const std::string& s, const std::string& key, std::size_t from = 0) {
+  const std::size_t at = s.find(key, from);
+  if (at == std::string::npos) return -1.0;
+  return std::strtod(s.c_str() + at + key.size(), nullptr);
 }
 
 inline std::string sample(const std::string& rel) { return quoted(fs::path(DEEPSIG_SAMPLE_DIR) / rel); }

@@ -74,6 +74,37 @@ TEST(LayoutCli, StarterLayoutTrainsIndexesAndQueries) {
   EXPECT_NE(r.out.find("channel left_leg\n  rotations LeftHip LeftKnee\n"), std::string::npos) << r.out;
 }
 
+// --path-channel: the root's translations and trajectory become a sixth channel, 'path'; the
+// model trained on it has 192-bit signatures and queries weigh the path on its own.
+TEST(LayoutCli, PathChannelIsASixthChannel) {
+  const fs::path dir = tmp_dir("layout-path");
+  const std::string rig = quoted(dir / "rig.layout");
+  CliResult r = run_cli("layout " + sample("cmu/bvh/01_01.bvh") + " --name cgspeed --path-channel -o " + rig, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("layout cgspeed, 6 channels (16 guesses to check)"), std::string::npos) << r.err;
+  const std::string text = slurp(dir / "rig.layout");
+  EXPECT_NE(text.find("channel torso\n  rotations Hips LowerBack Spine Spine1\n  joints LowerBack Spine Spine1 Neck Head\n"
+                      "channel path\n  positions Hips\n  joints Hips\n"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("# path: the root's translations and trajectory are their own channel"), std::string::npos) << text;
+  const std::string model = quoted(dir / "rig.dsm"), db = quoted(dir / "rig.dsdb");
+  r = run_cli("train " + sample("cmu/bvh/01_01.bvh") + " --layout " + rig + " --epochs 5 --finetune 1 -o " + model, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("(192-bit signatures)"), std::string::npos) << r.err;
+  r = run_cli("index --model " + model + " " + sample("cmu/bvh/01_01.bvh") + " -o " + db, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = run_cli("query --db " + db + " --model " + model + " " + sample("cmu/bvh/01_01.bvh") +
+                  " --frames 1:60 --channels path --json",
+              dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("01_01.bvh"), std::string::npos) << r.out;
+  // The --cpp struct has the six channels too.
+  r = run_cli("layout " + sample("cmu/bvh/01_01.bvh") + " --name cgspeed --path-channel --cpp", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("{\"torso\", 12}, {\"path\", 3}, }});"), std::string::npos) << r.out;
+}
+
 TEST(LayoutCli, ALayoutThatDoesNotFitIsOneLine) {
   const TrainedSample t = train_sample("layout-fit");
   const fs::path dir = t.dir;

@@ -24,15 +24,6 @@ const Trained& trained() {
   return t;
 }
 
-// The number after `key` at or after position `from` in a JSON text (std::regex is avoided:
-// GCC 12 reports false -Wmaybe-uninitialized warnings inside it under the sanitizers).
-double number_after(const std::string& s, const std::string& key, std::size_t from = 0) {
-  const std::size_t at = s.find(key, from);
-  if (at == std::string::npos) return -1.0;
-  return std::strtod(s.c_str() + at + key.size(), nullptr);
-}
-
-
 }  // namespace
 
 TEST(RetrievalCli, TrainIndexAndInfo) {
@@ -190,6 +181,86 @@ TEST(RetrievalCli, EvalRetrievalReportsEveryMethod) {
     // One relevant item among 5 candidates: P@7 is exactly 1/7.
     EXPECT_NEAR(p7, 1.0 / 7.0, 1e-6) << name;
   }
+}
+
+// --weights and --channels reach both deep methods (the baselines ignore them), and every
+// method reports its scores per label (JSON always, text with --per-label).
+TEST(RetrievalCli, EvalRetrievalWeightsChannelsAndPerLabelScores) {
+  const Trained& t = trained();
+  const fs::path dir = t.dir / "weights";
+  fs::create_directories(dir);
+  {
+    std::ofstream labels(dir / "labels.tsv");
+    const fs::path amc = fs::path(DEEPSIG_SAMPLE_DIR) / "cmu/amc";
+    labels << "file\tclass\n";
+    labels << (amc / "02_01.amc").string() << "\twalk\n" << (amc / "16_15.amc").string() << "\twalk\n";
+    labels << (amc / "02_03.amc").string() << "\trun\n" << (amc / "09_06.amc").string() << "\trun\n";
+    labels << (amc / "16_05.amc").string() << "\tjump\n" << (amc / "02_04.amc").string() << "\tjump\n";
+  }
+  const std::string base = "eval retrieval --model " + t.model + " --labels " + quoted(dir / "labels.tsv") + " --json";
+  struct Scores {
+    double p1, map;
+  };
+  auto scores = [](const std::string& out, const char* method) {
+    const std::size_t at = out.find(std::string("{\"name\": \"") + method + "\", \"p_at_1\": ");
+    EXPECT_NE(at, std::string::npos) << method << "\n" << out;
+    return Scores{number_after(out, "\"p_at_1\": ", at), number_after(out, "\"map\": ", at)};
+  };
+  const CliResult plain = run_cli(base, dir);
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  // All weights 0: every distance is 0, so every candidate ties. With one relevant candidate of
+  // five, P@1 is 1/5 and AP the mean of 1/rank over ranks 1-5, for both deep methods.
+  const CliResult zero = run_cli(base + " --weights 0,0,0,0,0", dir);
+  ASSERT_EQ(zero.status, 0) << zero.err;
+  const double all_tied_ap = (1.0 + 1.0 / 2 + 1.0 / 3 + 1.0 / 4 + 1.0 / 5) / 5.0;
+  for (const char* method : {"deep", "deep-match"}) {
+    EXPECT_NEAR(scores(zero.out, method).p1, 0.2, 1e-6) << method;
+    EXPECT_NEAR(scores(zero.out, method).map, all_tied_ap, 1e-6) << method;
+    EXPECT_GT(std::abs(scores(plain.out, method).map - all_tied_ap), 1e-3) << method;
+  }
+  // The baselines do not change.
+  for (const char* method : {"simhash", "euclidean", "dtw"}) {
+    EXPECT_EQ(scores(zero.out, method).map, scores(plain.out, method).map) << method;
+  }
+  // A mask of one channel is the weights 1 there and 0 elsewhere; weights of 1 change nothing.
+  const CliResult mask = run_cli(base + " --channels torso", dir);
+  const CliResult one_hot = run_cli(base + " --weights 0,0,0,0,1", dir);
+  const CliResult ones = run_cli(base + " --weights 1,1,1,1,1", dir);
+  ASSERT_EQ(mask.status, 0) << mask.err;
+  ASSERT_EQ(one_hot.status, 0) << one_hot.err;
+  ASSERT_EQ(ones.status, 0) << ones.err;
+  for (const char* method : {"deep", "deep-match"}) {
+    EXPECT_EQ(scores(mask.out, method).map, scores(one_hot.out, method).map) << method;
+    EXPECT_EQ(scores(ones.out, method).map, scores(plain.out, method).map) << method;
+  }
+  // Per label, in the order the labels first appear: three labels of two queries each.
+  const std::size_t deep = plain.out.find("{\"name\": \"deep\", ");
+  const std::size_t per = plain.out.find("\"per_label\": [", deep);
+  ASSERT_NE(per, std::string::npos) << plain.out;
+  std::size_t at = per;
+  for (const char* label : {"walk", "run", "jump"}) {
+    at = plain.out.find(std::string("{\"label\": \"") + label + "\", \"queries\": 2, ", at);
+    ASSERT_NE(at, std::string::npos) << label << "\n" << plain.out;
+    EXPECT_NEAR(number_after(plain.out, "\"p_at_7\": ", at), 1.0 / 7.0, 1e-6) << label;
+  }
+  EXPECT_LT(at, plain.out.find("{\"name\": \"deep-match\", ")) << plain.out;
+  const CliResult text = run_cli("eval retrieval --model " + t.model + " --labels " + quoted(dir / "labels.tsv") +
+                                     " --per-label",
+                                 dir);
+  ASSERT_EQ(text.status, 0) << text.err;
+  EXPECT_NE(text.out.find("\nP@7 per label\nlabel queries       deep deep-match    simhash"), std::string::npos)
+      << text.out;
+  EXPECT_NE(text.out.find("\nwalk        2      0.143      0.143"), std::string::npos) << text.out;
+  // Errors: a weight per channel, known channel names, and only for eval retrieval.
+  const CliResult few = run_cli(base + " --weights 1,2", dir);
+  EXPECT_EQ(few.status, 2) << few.err;
+  EXPECT_NE(few.err.find("--weights needs 5 numbers (one per channel), got 2"), std::string::npos) << few.err;
+  const CliResult unknown = run_cli(base + " --channels tail", dir);
+  EXPECT_NE(unknown.err.find("--channels: no channel 'tail' in layout cmu62"), std::string::npos) << unknown.err;
+  const CliResult elsewhere = run_cli("eval correlation --model " + t.model + " " + sample("cmu/amc") + " --weights 1", dir);
+  EXPECT_EQ(elsewhere.status, 1) << elsewhere.err;
+  EXPECT_NE(elsewhere.err.find("deepsig: error: --weights applies to eval retrieval only"), std::string::npos)
+      << elsewhere.err;
 }
 
 // Clip matching compares clips by DTW over their automatic segments' signatures: a clip listed

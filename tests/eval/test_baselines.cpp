@@ -317,6 +317,44 @@ TEST(ProjectionCoder, CodeLayoutMatchesSignature) {
   }
 }
 
+// Eq. 5 over packed codes against a bit-by-bit count, for channels that fill whole words (32),
+// share a word (12) and straddle words (20 bits: channel 1 is bits 20-39), with one weight 0.
+TEST(WeightedCodeDistance, WeighsEachChannelsBitsAgainstABitCount) {
+  deepsig::Rng rng(7);
+  for (const std::size_t bits : {std::size_t{32}, std::size_t{12}, std::size_t{20}}) {
+    const std::vector<double> weights = {1.0, 2.5, 0.0, 0.25, 3.0};
+    const std::size_t words = (5 * bits + 31) / 32, n = 9;
+    std::vector<std::uint32_t> codes(n * words);
+    for (auto& w : codes) w = static_cast<std::uint32_t>(rng.next_u64());
+    for (std::size_t r = 0; r < n; ++r) {  // unused high bits are zero, as encoders leave them
+      const std::size_t used = 5 * bits - (words - 1) * 32;
+      if (used < 32) codes[r * words + words - 1] &= (std::uint32_t{1} << used) - 1;
+    }
+    const deepsig::WeightedCodeDistance wd(codes, words, bits, weights);
+    const std::vector<double> ones(5, 1.0);
+    const deepsig::WeightedCodeDistance plain(codes, words, bits, ones);
+    const deepsig::CodeHammingDistance hd{codes, words};
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = 0; j < n; ++j) {
+        double expect = 0.0;
+        for (std::size_t c = 0; c < 5; ++c) {
+          int differ = 0;
+          for (std::size_t b = c * bits; b < (c + 1) * bits; ++b) differ += code_bit(codes, words, i, b) != code_bit(codes, words, j, b);
+          expect += weights[c] * differ;
+        }
+        EXPECT_DOUBLE_EQ(wd(i, j), expect) << bits << " bits, codes " << i << ", " << j;
+        EXPECT_DOUBLE_EQ(plain(i, j), hd(i, j)) << bits << " bits";
+      }
+    }
+  }
+  const std::vector<std::uint32_t> one(5, 0u);
+  const std::vector<double> bad = {1.0, -1.0}, nan = {std::numeric_limits<double>::quiet_NaN()}, five(5, 1.0);
+  EXPECT_THROW(deepsig::WeightedCodeDistance(one, 5, 32, bad), deepsig::error);
+  EXPECT_THROW(deepsig::WeightedCodeDistance(one, 5, 32, nan), deepsig::error);
+  EXPECT_THROW(deepsig::WeightedCodeDistance(one, 4, 32, five), deepsig::error);  // 160 bits in 4 words
+  EXPECT_THROW(deepsig::WeightedCodeDistance(one, 5, 0, five), deepsig::error);
+}
+
 TEST(ProjectionCoder, ShapesAreValidated) {
   const Matrix<float> a = gaussian(30, 8, 40), b = gaussian(30, 5, 41), short_rows = gaussian(29, 5, 42);
   const Views ok = {a.view(), b.view()};

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <cmath>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -174,6 +175,54 @@ TEST(EvaluateLeaveOneOut, GroupsAndUnlabelledItems) {
   const double ap0 = (1.0 + 2.0 / 3.0) / 2.0, ap1 = (0.5 + 0.25 + 2.0 / 3.0) / 2.0, ap3 = (1.0 / 3 + 0.5) / 2.0;
   EXPECT_DOUBLE_EQ(no_groups.map, (ap0 + ap1 + ap3) / 3.0);
   EXPECT_DOUBLE_EQ(no_groups.p_at_1, (1.0 + 0.5 + 0.0) / 3.0);
+}
+
+// Per-label means: the queries of each label averaged on their own, labels that never score a
+// query left out, and the query-weighted average of the labels equal to the overall mean.
+TEST(EvaluateLeaveOneOut, PerLabelScoresAverageEachLabelsQueries) {
+  // Labels 3 (items 0-2), 1 (items 3-4), 7 (item 5, alone: skipped), unlabelled item 6.
+  const std::vector<int> labels = {3, 3, 3, 1, 1, 7, -1};
+  // Items on a line; item 4 sits among the 3s, so label 1 finds its partner only late.
+  const std::vector<double> at = {0.0, 1.0, 2.0, 10.0, 1.5, 5.0, 20.0};
+  auto dist = [&](std::size_t i, std::size_t j) { return std::abs(at[i] - at[j]); };
+  const RetrievalScores r = deepsig::evaluate_leave_one_out(7, dist, labels, {});
+  ASSERT_EQ(r.per_label.size(), 2u);  // 7 is skipped, -1 is no label
+  EXPECT_EQ(r.per_label[0].label, 1);
+  EXPECT_EQ(r.per_label[1].label, 3);
+  EXPECT_EQ(r.per_label[0].queries, 2u);
+  EXPECT_EQ(r.per_label[1].queries, 3u);
+  // Label 1. Query 3 (at 10): 5 (d5), 2 (d8), 4 (d8.5, relevant), 1 (d9), then 0 and 6 tied (d10):
+  //   the one relevant item at rank 3: AP = 1/3, P@1 = 0, P@7 = 1/7.
+  // Query 4 (at 1.5): 1 and 2 tied (d0.5), 0 (d1.5), 5 (d3.5), 3 (d8.5, relevant) at rank 5:
+  //   AP = 1/5, P@1 = 0, P@7 = 1/7.
+  EXPECT_DOUBLE_EQ(r.per_label[0].p_at_1, 0.0);
+  EXPECT_DOUBLE_EQ(r.per_label[0].p_at_7, 1.0 / 7.0);
+  EXPECT_DOUBLE_EQ(r.per_label[0].map, (1.0 / 3.0 + 1.0 / 5.0) / 2.0);
+  // Label 3. Query 0: 1 (d1, A), 4 (d1.5), 2 (d2, A): AP = (1 + 2/3) / 2, P@1 = 1, P@7 = 2/7.
+  // Query 1: 4 (d0.5), then 0 and 2 tied (d1, both A): AP = (1/2 + 2/3) / 2, P@1 = 0, P@7 = 2/7.
+  // Query 2: 4 (d0.5), 1 (d1, A), 0 (d2, A): AP = (1/2 + 2/3) / 2, P@1 = 0, P@7 = 2/7.
+  EXPECT_DOUBLE_EQ(r.per_label[1].p_at_1, 1.0 / 3.0);
+  EXPECT_DOUBLE_EQ(r.per_label[1].p_at_7, 2.0 / 7.0);
+  EXPECT_DOUBLE_EQ(r.per_label[1].map, ((1.0 + 2.0 / 3.0) / 2.0 + 2.0 * (0.5 + 2.0 / 3.0) / 2.0) / 3.0);
+  double p7 = 0.0, ap = 0.0, p1 = 0.0;
+  std::size_t queries = 0;
+  for (const auto& l : r.per_label) {
+    p7 += l.p_at_7 * static_cast<double>(l.queries);
+    p1 += l.p_at_1 * static_cast<double>(l.queries);
+    ap += l.map * static_cast<double>(l.queries);
+    queries += l.queries;
+  }
+  EXPECT_EQ(queries, r.queries);
+  EXPECT_NEAR(p7 / static_cast<double>(queries), r.p_at_7, 1e-15);
+  EXPECT_NEAR(p1 / static_cast<double>(queries), r.p_at_1, 1e-15);
+  EXPECT_NEAR(ap / static_cast<double>(queries), r.map, 1e-15);
+  // The same with four threads.
+  const RetrievalScores t = deepsig::evaluate_leave_one_out(7, dist, labels, {}, 4);
+  ASSERT_EQ(t.per_label.size(), 2u);
+  for (std::size_t l = 0; l < 2; ++l) {
+    EXPECT_EQ(t.per_label[l].p_at_7, r.per_label[l].p_at_7);
+    EXPECT_EQ(t.per_label[l].map, r.per_label[l].map);
+  }
 }
 
 TEST(EvaluateLeaveOneOut, ThreadCountDoesNotChangeTheResultAndThreadsRun) {

@@ -333,9 +333,10 @@ TEST(Features, ADummyRootAboveTheLayoutsRootChangesNothing) {
 
 // What docs/evaluation.md says of the Bandai-Namco walks (DEEPSIG_DATA/bandai, CC BY-NC 4.0,
 // read from there): walk, walk-left and walk-right all walk forward, within 40 degrees of the
-// direction the actor faces at the first frame; they differ in that facing (-15..15, +50..+90
-// and -90..-50 degrees). So the relocated features (turned to face forward) cannot tell them
-// apart.
+// direction the actor faces at the first frame, and face another way in the room (-15..15,
+// +50..+90 and -90..-50 degrees). They also differ in the body's own frame, which the relocated
+// features keep: walk travels within 12 degrees of its facing, walk-left 3-26 degrees to the
+// left of it (positive), walk-right 14-37 degrees to the right (negative).
 TEST(Features, BandaiWalksLeftAndRightWalkForwardFacingAnotherWay) {
   const char* data = std::getenv("DEEPSIG_DATA");
   if (data == nullptr) GTEST_SKIP() << "DEEPSIG_DATA not set; skipping the Bandai heading test";
@@ -344,10 +345,10 @@ TEST(Features, BandaiWalksLeftAndRightWalkForwardFacingAnotherWay) {
   std::size_t checked = 0;
   for (const auto& entry : fs::directory_iterator(dir)) {
     const std::string name = entry.path().filename().string();
-    double lo = 0.0, hi = 0.0;
-    if (name.rfind("dataset-1_walk_", 0) == 0) lo = -15.0, hi = 15.0;
-    else if (name.rfind("dataset-1_walk-left_", 0) == 0) lo = 50.0, hi = 90.0;
-    else if (name.rfind("dataset-1_walk-right_", 0) == 0) lo = -90.0, hi = -50.0;
+    double lo = 0.0, hi = 0.0, off_lo = 0.0, off_hi = 0.0;  // facing, and travel minus facing
+    if (name.rfind("dataset-1_walk_", 0) == 0) lo = -15.0, hi = 15.0, off_lo = -12.0, off_hi = 12.0;
+    else if (name.rfind("dataset-1_walk-left_", 0) == 0) lo = 50.0, hi = 90.0, off_lo = 3.0, off_hi = 26.0;
+    else if (name.rfind("dataset-1_walk-right_", 0) == 0) lo = -90.0, hi = -50.0, off_lo = -37.0, off_hi = -14.0;
     else continue;
     const Clip c = read_bvh(entry.path());
     const Joint& hips = c.skeleton.joint(1);  // below the dummy joint_Root
@@ -359,6 +360,8 @@ TEST(Features, BandaiWalksLeftAndRightWalkForwardFacingAnotherWay) {
     const Vec3 b = forward_kinematics(c.skeleton, c.motion.frame(c.motion.frames() - 1))[1].position;
     const double travel = std::atan2(b.x - a.x, b.z - a.z) * 180.0 / 3.14159265358979323846;
     EXPECT_LT(std::abs(travel - heading), 40.0) << name << ": travels at " << travel << ", faces " << heading;
+    EXPECT_GE(travel - heading, off_lo) << name << ": travels at " << travel << ", faces " << heading;
+    EXPECT_LE(travel - heading, off_hi) << name << ": travels at " << travel << ", faces " << heading;
     ++checked;
   }
   EXPECT_EQ(checked, 28u);  // 14 walk, 7 walk-left, 7 walk-right
@@ -401,6 +404,37 @@ TEST(Features, BandaiFourNormalTakesTravelInTheDummyRoot) {
     ++checked;
   }
   EXPECT_EQ(checked, 49u);  // 14 walk and 7 of each other content
+}
+
+// with_path_channel: the root's trajectory (the torso's first joint in CmuLayout) becomes a
+// channel of its own, value for value, and every other channel is unchanged, for both kinds.
+TEST(Features, APathChannelIsTheTorsosTrajectoryOnItsOwn) {
+  const LayoutSpec five = make_layout_spec<CmuLayout>();
+  const LayoutSpec six = with_path_channel(five);
+  ASSERT_EQ(six.channels.size(), 6u);
+  const FrameRange r{200, 319};
+  for (const FeatureKind kind : {FeatureKind::positions, FeatureKind::angles}) {
+    FeatureExtractor f5(five, FeatureSpec{kind, 50}, walk().skeleton), f6(six, FeatureSpec{kind, 50}, walk().skeleton);
+    FeatureSet a(f5.input_sizes()), b(f6.input_sizes());
+    f5.extract_all(walk().motion, std::vector<FrameRange>{r}, a);
+    f6.extract_all(walk().motion, std::vector<FrameRange>{r}, b);
+    for (std::size_t c = 0; c < 4; ++c) {
+      ASSERT_EQ(a.row(c, 0).size(), b.row(c, 0).size());
+      for (std::size_t i = 0; i < a.row(c, 0).size(); ++i) ASSERT_EQ(a.row(c, 0)[i], b.row(c, 0)[i]) << c << " " << i;
+    }
+    // Per frame the torso was 3 path values then the rest (15 for both kinds: the root joint's
+    // 3 coordinates then 4 joints, or the root's 3 translations then 12 rotations).
+    ASSERT_EQ(a.row(4, 0).size(), 50u * 15);
+    ASSERT_EQ(b.row(4, 0).size(), 50u * 12);
+    ASSERT_EQ(b.row(5, 0).size(), 50u * 3);
+    double travel = 0.0;
+    for (std::size_t k = 0; k < 50; ++k) {
+      for (std::size_t i = 0; i < 3; ++i) ASSERT_EQ(b.row(5, 0)[k * 3 + i], a.row(4, 0)[k * 15 + i]) << k;
+      for (std::size_t i = 0; i < 12; ++i) ASSERT_EQ(b.row(4, 0)[k * 12 + i], a.row(4, 0)[k * 15 + 3 + i]) << k;
+      travel = (std::max)(travel, std::abs(static_cast<double>(b.row(5, 0)[k * 3 + 2])));
+    }
+    EXPECT_GT(travel, 0.1) << feature_kind_name(kind);  // the walk goes somewhere: the path is not all zeros
+  }
 }
 
 TEST(Features, RunTimeLayoutGivesTheCompileTimeVelocityWeights) {

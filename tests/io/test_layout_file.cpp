@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <string>
 
 #include "deepsig/io/bvh.hpp"
@@ -130,6 +131,57 @@ TEST(LayoutFile, CmuLayoutRoundTrips) {
   EXPECT_NE(text.find("  rotations root lowerback upperback thorax\n"), std::string::npos) << text;
   EXPECT_NE(text.find("  positions root\n"), std::string::npos) << text;
   EXPECT_NE(text.find("  weights 0.7 0.7 0.7 0.7 0.7 0.4 0.2\n"), std::string::npos) << text;
+}
+
+// with_path_channel moves the root's translations (with their weights) and the root joint to a
+// new last channel, and refuses what it cannot do.
+TEST(LayoutFile, PathChannelMovesTheRootsTranslationsAndJoint) {
+  const LayoutSpec s = with_path_channel(parse_layout(kRig, "rig.layout"));
+  ASSERT_EQ(s.channels.size(), 3u);
+  EXPECT_EQ(s.channels[0], parse_layout(kRig, "rig.layout").channels[0]);
+  const ChannelSpecRt& torso = s.channels[1];
+  const ChannelSpecRt& path = s.channels[2];
+  EXPECT_EQ(path.name, "path");
+  ASSERT_EQ(path.dofs.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(path.dofs[i].bone, "Hips");
+    EXPECT_EQ(path.dofs[i].kind, static_cast<DofKind>(i));  // tx ty tz
+  }
+  EXPECT_EQ(path.velocity_weights, (std::vector<float>{0.0f, 0.0f, 0.0f}));
+  EXPECT_EQ(path.joints, (std::vector<std::string>{"Hips"}));
+  ASSERT_EQ(torso.dofs.size(), 3u);
+  EXPECT_EQ(torso.dofs[0].kind, DofKind::rz);
+  EXPECT_EQ(torso.velocity_weights, (std::vector<float>{1.0f, 0.5f, 2.25f}));
+  EXPECT_EQ(torso.joints, (std::vector<std::string>{"Spine"}));
+  EXPECT_EQ(parse_layout(format_layout(s), "again"), s);
+
+  auto message = [](const LayoutSpec& spec, const std::string& name) {
+    try {
+      (void)with_path_channel(spec, name);
+    } catch (const error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message(s, "path"), "with_path_channel: layout 'tiny' already has a channel 'path'");
+  EXPECT_EQ(message(s, "trail"),
+            "with_path_channel: channel 'path' holds only the root's translations (it is a path channel already)");
+  const LayoutSpec still = parse_layout("layout still\nchannel arm\n  rotations A B\n", "still.layout");
+  EXPECT_EQ(message(still, "path"), "with_path_channel: layout 'still' has no translation DOF (no root path)");
+  const LayoutSpec lone =
+      parse_layout("layout lone\nchannel body\n  positions Hips\n  rotations Hips\n  joints Hips\n", "lone.layout");
+  EXPECT_EQ(message(lone, "path"), "with_path_channel: channel 'body' would keep no joint without 'Hips'");
+}
+
+// examples/layouts/cmu62_path.layout is the built-in CMU layout with its path channel.
+TEST(LayoutFile, ShippedCmuPathLayoutIsTheBuiltinWithItsPathChannel) {
+  LayoutSpec expect = with_path_channel(make_layout_spec<CmuLayout>());
+  expect.name = "cmu62_path";
+  const LayoutSpec shipped =
+      read_layout_file(std::filesystem::path(DEEPSIG_SAMPLE_DIR) / ".." / "examples/layouts/cmu62_path.layout");
+  EXPECT_EQ(shipped, expect) << format_layout(shipped);
+  ASSERT_EQ(shipped.channels.size(), 6u);
+  EXPECT_EQ(shipped.channels[4].joints, (std::vector<std::string>{"upperback", "thorax", "lowerneck", "head"}));
 }
 
 TEST(LayoutFile, ForeignRigRoundTripsAndNamesAreChecked) {

@@ -165,6 +165,36 @@ struct CodeHammingDistance {
   }
 };
 
+/// Paper eq. 5 over packed codes: the sum over channels of weights[c] times the Hamming
+/// distance of channel c's bits (channels of `bits_per_channel` bits back to back, as in the
+/// code layout above), as a DistanceFunction for evaluate_leave_one_out. A weight of 0 leaves
+/// the channel out (a channel mask). Views the words: they must outlive the object. Throws
+/// deepsig::error if bits_per_channel is 0, the channels do not fit in words_per_code words, or
+/// a weight is negative or not finite. O(words_per_code + channels) per distance.
+class WeightedCodeDistance {
+ public:
+  WeightedCodeDistance(std::span<const std::uint32_t> words, std::size_t words_per_code, std::size_t bits_per_channel,
+                       std::span<const double> weights);
+  [[nodiscard]] double operator()(std::size_t i, std::size_t j) const noexcept {
+    DEEPSIG_ASSERT((i + 1) * words_per_code_ <= words_.size() && (j + 1) * words_per_code_ <= words_.size());
+    const std::uint32_t* a = words_.data() + i * words_per_code_;
+    const std::uint32_t* b = words_.data() + j * words_per_code_;
+    double d = 0.0;
+    for (const Part& p : parts_) d += p.weight * static_cast<double>(std::popcount((a[p.word] ^ b[p.word]) & p.mask));
+    return d;
+  }
+
+ private:
+  struct Part {  // the bits of one channel inside one word
+    std::size_t word;
+    std::uint32_t mask;
+    double weight;
+  };
+  std::span<const std::uint32_t> words_;
+  std::size_t words_per_code_ = 0;
+  std::vector<Part> parts_;
+};
+
 /// Euclidean distance between two vectors, accumulated in double. Sizes equal (asserted).
 /// O(size), no allocation.
 [[nodiscard]] inline double euclidean_distance(std::span<const float> a, std::span<const float> b) noexcept {

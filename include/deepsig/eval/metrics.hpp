@@ -57,6 +57,19 @@ struct QueryScores {
 [[nodiscard]] inline QueryScores score_query(std::span<const double> distances, std::span<const bool> relevant,
                                              std::span<const std::size_t> ks);
 
+/// Mean scores over the queries of one label (RetrievalScores::per_label): which classes a
+/// method finds and which it misses.
+struct LabelScores {
+  /// The label (a value of `labels`, >= 0).
+  int label = 0;
+  /// Queries of this label that were scored.
+  std::size_t queries = 0;
+  /// Mean P@1, P@7 and average precision over those queries.
+  double p_at_1 = 0.0;
+  double p_at_7 = 0.0;
+  double map = 0.0;
+};
+
 /// Mean scores over the queries of an evaluation.
 struct RetrievalScores {
   /// Mean P@1.
@@ -71,6 +84,9 @@ struct RetrievalScores {
   std::size_t skipped = 0;
   /// (k, mean P@k) for 1, 7 and every extra k requested, ascending in k, without repeats.
   std::vector<std::pair<std::size_t, double>> p_at_k;
+  /// The same means for each label with at least one scored query, ascending in label. Their
+  /// query-weighted average is the overall mean.
+  std::vector<LabelScores> per_label;
 
   /// Mean P@k for a k in p_at_k; throws std::out_of_range for a k that was not computed.
   [[nodiscard]] double precision_at(std::size_t k) const {

@@ -68,6 +68,16 @@ struct LayoutSpec {
 template <SkeletonLayout L>
 [[nodiscard]] LayoutSpec make_layout_spec();
 
+/// The layout with the root's path as a channel of its own, appended last and called
+/// `channel`: the translation DOFs of the root (the bone of the first translation DOF, in
+/// channel order) leave the channel that held them, with their weights, and so does the root
+/// joint from that channel's joints. With `positions` features the new channel is the root's
+/// trajectory alone (3 values per frame) and the channel it left keeps the body's pose, so a
+/// query can weigh where the body goes apart from what it does (docs/evaluation.md measures
+/// it). Throws deepsig::error if the layout has no translation DOF, a channel would be left
+/// without DOFs or joints, or a channel is already called `channel`.
+[[nodiscard]] LayoutSpec with_path_channel(LayoutSpec spec, const std::string& channel = "path");
+
 /// A LayoutSpec bound to one skeleton: where each channel's DOFs are in a Motion frame and
 /// which joints its positions come from. Immutable after construction; O(1) accessors.
 class BoundLayout {
@@ -179,6 +189,53 @@ LayoutSpec make_layout_spec() {
     }
     spec.channels.push_back(std::move(ch));
   }
+  return spec;
+}
+
+inline LayoutSpec with_path_channel(LayoutSpec spec, const std::string& channel) {
+  spec.validate();
+  if (spec.find_channel(channel) != spec.channel_count()) {
+    throw error(std::string("with_path_channel: layout '").append(spec.name).append("' already has a channel '").append(channel).append("'"));
+  }
+  std::string root;
+  for (const ChannelSpecRt& c : spec.channels) {
+    for (const DofSpec& d : c.dofs) {
+      if (root.empty() && !is_rotation(d.kind)) root = d.bone;
+    }
+  }
+  if (root.empty()) {
+    throw error(std::string("with_path_channel: layout '").append(spec.name).append("' has no translation DOF (no root path)"));
+  }
+  const bool joints = spec.has_joints();
+  ChannelSpecRt path{channel, {}, {}, {}};
+  for (ChannelSpecRt& c : spec.channels) {
+    ChannelSpecRt kept{c.name, {}, {}, {}};
+    for (std::size_t i = 0; i < c.dofs.size(); ++i) {
+      ChannelSpecRt& to = c.dofs[i].bone == root && !is_rotation(c.dofs[i].kind) ? path : kept;
+      to.dofs.push_back(c.dofs[i]);
+      to.velocity_weights.push_back(c.velocity_weights[i]);
+    }
+    const bool held_the_path = kept.dofs.size() != c.dofs.size();
+    for (std::string& j : c.joints) {
+      if (held_the_path && j == root && path.joints.empty()) {
+        path.joints.push_back(j);
+      } else {
+        kept.joints.push_back(std::move(j));
+      }
+    }
+    if (kept.dofs.empty()) {
+      throw error(std::string("with_path_channel: channel '")
+                      .append(c.name)
+                      .append("' holds only the root's translations (it is a path channel already)"));
+    }
+    if (joints && kept.joints.empty()) {
+      throw error(std::string("with_path_channel: channel '").append(c.name).append("' would keep no joint without '").append(root).append("'"));
+    }
+    c = std::move(kept);
+  }
+  if (joints && path.joints.empty()) path.joints.push_back(root);
+  spec.channels.push_back(std::move(path));
+  spec.validate();
   return spec;
 }
 

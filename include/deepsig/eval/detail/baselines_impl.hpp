@@ -210,6 +210,31 @@ inline std::vector<Standardizer> fit_standardizers(std::span<const MatrixView<co
   return out;
 }
 
+inline WeightedCodeDistance::WeightedCodeDistance(std::span<const std::uint32_t> words, std::size_t words_per_code,
+                                                  std::size_t bits_per_channel, std::span<const double> weights)
+    : words_(words), words_per_code_(words_per_code) {
+  if (bits_per_channel == 0) throw error("WeightedCodeDistance: channels of 0 bits");
+  if (weights.size() * bits_per_channel > words_per_code * 32) {
+    throw error("WeightedCodeDistance: " + std::to_string(weights.size()) + " channels of " +
+                std::to_string(bits_per_channel) + " bits do not fit in " + std::to_string(words_per_code) +
+                " words per code");
+  }
+  for (std::size_t c = 0; c < weights.size(); ++c) {
+    if (!std::isfinite(weights[c]) || weights[c] < 0.0) {
+      throw error("WeightedCodeDistance: the weight of channel " + std::to_string(c) + " is " +
+                  std::to_string(weights[c]) + " (weights must be finite and non-negative)");
+    }
+    if (weights[c] == 0.0) continue;
+    for (std::size_t pos = c * bits_per_channel; pos < (c + 1) * bits_per_channel; ++pos) {
+      const std::size_t w = pos / 32;
+      if (parts_.empty() || parts_.back().word != w || parts_.back().weight != weights[c]) {
+        parts_.push_back({w, 0u, weights[c]});
+      }
+      parts_.back().mask |= std::uint32_t{1} << (pos % 32);
+    }
+  }
+}
+
 inline Matrix<float> concatenate_channels(std::span<const MatrixView<const float>> channels,
                                           std::span<const Standardizer> standardizers) {
   const std::size_t n = detail::common_rows(channels, "concatenate_channels");

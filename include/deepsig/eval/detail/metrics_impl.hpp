@@ -175,6 +175,35 @@ RetrievalScores evaluate_leave_one_out(std::size_t n, const Dist& dist, std::spa
   for (std::size_t i = 0; i < nk; ++i) out.p_at_k.emplace_back(ks[i], sums[i] / denom);
   out.p_at_1 = out.precision_at(1);
   out.p_at_7 = out.precision_at(7);
+
+  // Per label, in query order as above (so identical for every thread count).
+  const auto at = [&](std::size_t k) {
+    return static_cast<std::size_t>(std::find(ks.begin(), ks.end(), k) - ks.begin());
+  };
+  const std::size_t i1 = at(1), i7 = at(7);
+  std::vector<int> seen;
+  for (std::size_t q = 0; q < n; ++q) {
+    if (status[q] == kScored) seen.push_back(labels[q]);
+  }
+  std::sort(seen.begin(), seen.end());
+  seen.erase(std::unique(seen.begin(), seen.end()), seen.end());
+  out.per_label.resize(seen.size());
+  for (std::size_t l = 0; l < seen.size(); ++l) out.per_label[l].label = seen[l];
+  for (std::size_t q = 0; q < n; ++q) {
+    if (status[q] != kScored) continue;
+    LabelScores& ls = out.per_label[static_cast<std::size_t>(std::lower_bound(seen.begin(), seen.end(), labels[q]) -
+                                                            seen.begin())];
+    ++ls.queries;
+    ls.p_at_1 += prec[q * nk + i1];
+    ls.p_at_7 += prec[q * nk + i7];
+    ls.map += ap[q];
+  }
+  for (LabelScores& s : out.per_label) {
+    const double count = static_cast<double>(s.queries);
+    s.p_at_1 /= count;
+    s.p_at_7 /= count;
+    s.map /= count;
+  }
   return out;
 }
 

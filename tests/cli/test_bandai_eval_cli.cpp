@@ -1,0 +1,167 @@
+// The Bandai-Namco evaluation of docs/evaluation.md ("Another studio's rig"), run in CI: the
+// starter layouts (five channels, and the root's path as a sixth), a model trained on the
+// Bandai clips and the CMU positions models read through those layouts, and `eval retrieval`
+// over the contents with at least 5 clips, with and without walk-left/walk-right merged. Every
+// P@7 must be the documented one (to 0.02: the tables are rounded, and a compiler may change
+// the last bits of a trained model). Needs DEEPSIG_DATA (the clips are CC BY-NC 4.0 and stay in
+// ../shared); skips and says so without it. scripts/eval_bandai.sh runs the same and more.
+#include "cli/cli_fixtures.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace cli_test;
+
+namespace {
+
+struct Bandai {
+  fs::path data, dir;
+  bool ok = false;
+};
+
+// labels.tsv without the contents of fewer than 5 clips, paths made absolute; `merged` also
+// turns walk-left and walk-right into walk.
+void write_labels(const fs::path& bandai, const fs::path& out, bool merged) {
+  std::ifstream in(bandai / "labels.tsv");
+  std::string header, line;
+  std::getline(in, header);
+  std::vector<std::pair<std::string, std::string>> rows;
+  std::map<std::string, int> count;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::size_t tab = line.find('\t');
+    if (tab == std::string::npos) continue;
+    const std::size_t end = line.find('\t', tab + 1);
+    const std::string cls = line.substr(tab + 1, end == std::string::npos ? std::string::npos : end - tab - 1);
+    rows.emplace_back(line.substr(0, tab), cls);
+    ++count[cls];
+  }
+  std::ofstream o(out);
+  o << "file\tclass\n";
+  for (const auto& [file, cls] : rows) {
+    if (count[cls] < 5) continue;
+    const bool side_walk = cls == "walk-left" || cls == "walk-right";
+    o << (bandai / file).string() << "\t" << (merged && side_walk ? std::string("walk") : cls) << "\n";
+  }
+}
+
+const Bandai& bandai() {
+  static const Bandai b = [] {
+    Bandai x;
+    const char* data = std::getenv("DEEPSIG_DATA");
+    if (data == nullptr || *data == '\0') return x;
+    x.data = data;
+    if (!fs::exists(x.data / "bandai/labels.tsv") || !fs::is_directory(x.data / "cmu/amc")) return x;
+    x.dir = tmp_dir("bandai-eval");
+    const fs::path clip = x.data / "bandai/bvh/dataset-1_bow_active_001.bvh";
+    write_labels(x.data / "bandai", x.dir / "labels5.tsv", false);
+    write_labels(x.data / "bandai", x.dir / "merged.tsv", true);
+    const std::string bvh = quoted(x.data / "bandai/bvh"), cmu = quoted(x.data / "cmu/amc");
+    const std::string path_layout = quoted(fs::path(DEEPSIG_SAMPLE_DIR) / ".." / "examples/layouts/cmu62_path.layout");
+    auto in = [&](const char* name) { return quoted(x.dir / name); };
+    const std::vector<std::pair<std::string, int>> steps = {
+        {"layout " + quoted(clip) + " --name bandai22 -o " + in("bandai.layout"), 0},
+        {"layout " + quoted(clip) + " --name bandai22_path --path-channel -o " + in("bandai_path.layout"), 0},
+        {"train " + bvh + " --layout " + in("bandai.layout") + " --segments windows:30:8 -o " + in("bandai.dsm"), 0},
+        {"train " + bvh + " --layout " + in("bandai_path.layout") + " --segments windows:30:8 -o " + in("bandai_path.dsm"),
+         0},
+        // Status 2: 13_29-13_31 have no ASF in the corpus and are skipped.
+        {"train " + cmu + " -o " + in("cmu.dsm"), 2},
+        {"train " + cmu + " --layout " + path_layout + " -o " + in("cmu_path.dsm"), 2},
+    };
+    for (const auto& [args, status] : steps) {
+      const CliResult r = run_cli(args, x.dir);
+      if (r.status != status) {
+        ADD_FAILURE() << "deepsig " << args << ": status " << r.status << "\n" << r.err;
+        return x;
+      }
+    }
+    x.ok = true;
+    return x;
+  }();
+  return b;
+}
+
+#define DEEPSIG_NEED_BANDAI()                                                                            \
+  if (const char* d = std::getenv("DEEPSIG_DATA"); d == nullptr || *d == '\0')                           \
+    GTEST_SKIP() << "DEEPSIG_DATA is not set (the Bandai clips are in ../shared/data): skipping";       \
+  if (!fs::exists(fs::path(std::getenv("DEEPSIG_DATA")) / "bandai/labels.tsv"))                          \
+    GTEST_SKIP() << "no bandai/labels.tsv under DEEPSIG_DATA: skipping";                                 \
+  ASSERT_TRUE(bandai().ok) << "setting up the Bandai evaluation failed (see above)"
+
+// P@7 of `method` in eval retrieval's --json output.
+double p_at_7(const std::string& json, const std::string& method) {
+  const std::size_t at = json.find("{\"name\": \"" + method + "\", ");
+  EXPECT_NE(at, std::string::npos) << method << "\n" << json;
+  return at == std::string::npos ? -1.0 : number_after(json, "\"p_at_7\": ", at);
+}
+
+struct Row {
+  const char* model;
+  const char* layout;  // "" for the model's own
+  const char* labels;
+  double deep, deep_match;
+};
+
+std::string eval(const Row& row) {
+  const fs::path& dir = bandai().dir;
+  std::string args = "eval retrieval --model " + quoted(dir / row.model) + " --labels " + quoted(dir / row.labels) +
+                     " --match-segments windows:1s:0.25s --json";
+  if (*row.layout != '\0') args += " --layout " + quoted(dir / row.layout);
+  const CliResult r = run_cli(args, bandai().dir);
+  EXPECT_EQ(r.status, 0) << args << "\n" << r.err;
+  EXPECT_NE(r.err.find("eval: 77 segments of 77 clips"), std::string::npos) << r.err;
+  return r.out;
+}
+
+// The tables "After the size fix" (five channels), "Per label" and "The root's path as a
+// channel" of docs/evaluation.md: deep and deep-match P@7 of both protocols, both label sets and
+// both layouts; the baselines; and the per-label rows quoted there. One test, so that ctest -j
+// trains the four models once.
+TEST(BandaiEval, TheDocumentedTablesReproduce) {
+  DEEPSIG_NEED_BANDAI();
+  const Row rows[] = {
+      {"bandai.dsm", "", "labels5.tsv", 0.444, 0.405},
+      {"cmu.dsm", "bandai.layout", "labels5.tsv", 0.394, 0.395},
+      {"bandai.dsm", "", "merged.tsv", 0.554, 0.560},
+      {"cmu.dsm", "bandai.layout", "merged.tsv", 0.532, 0.557},
+      {"bandai_path.dsm", "", "labels5.tsv", 0.417, 0.399},
+      {"cmu_path.dsm", "bandai_path.layout", "labels5.tsv", 0.457, 0.458},
+      {"bandai_path.dsm", "", "merged.tsv", 0.533, 0.562},
+      {"cmu_path.dsm", "bandai_path.layout", "merged.tsv", 0.563, 0.597},
+  };
+  std::vector<std::string> outs;
+  for (const Row& row : rows) {
+    outs.push_back(eval(row));
+    const std::string what = std::string(row.model) + " " + row.labels;
+    EXPECT_NEAR(p_at_7(outs.back(), "deep"), row.deep, 0.02) << what;
+    EXPECT_NEAR(p_at_7(outs.back(), "deep-match"), row.deep_match, 0.02) << what;
+  }
+  // The baselines do not depend on the model, but for Euclidean, which standardizes with the
+  // model's statistics.
+  const std::string& p1 = outs[0];
+  EXPECT_NEAR(p_at_7(p1, "simhash"), 0.309, 0.005);
+  EXPECT_NEAR(p_at_7(p1, "pcasign"), 0.222, 0.005);
+  EXPECT_NEAR(p_at_7(p1, "euclidean"), 0.494, 0.005);
+  EXPECT_NEAR(p_at_7(p1, "dtw"), 0.410, 0.005);
+  EXPECT_NEAR(p_at_7(p1, "random"), 0.074, 0.005);
+  EXPECT_NEAR(p_at_7(outs[1], "euclidean"), 0.531, 0.005);
+  // Per label: the Euclidean baseline finds walk-right (0.776) far better than deep-match
+  // (0.327), and deep-match finds bow best (0.653).
+  auto label_p7 = [](const std::string& json, const std::string& method, const std::string& label) {
+    const std::size_t m = json.find("{\"name\": \"" + method + "\", ");
+    const std::size_t at = json.find("{\"label\": \"" + label + "\", ", m);
+    EXPECT_NE(at, std::string::npos) << method << " " << label << "\n" << json;
+    return at == std::string::npos ? -1.0 : number_after(json, "\"p_at_7\": ", at);
+  };
+  EXPECT_NEAR(label_p7(p1, "euclidean", "walk-right"), 0.776, 0.005);
+  EXPECT_NEAR(label_p7(p1, "deep-match", "walk-right"), 0.327, 0.03);
+  EXPECT_NEAR(label_p7(p1, "deep-match", "bow"), 0.653, 0.03);
+}
+
+}  // namespace
