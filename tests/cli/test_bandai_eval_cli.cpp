@@ -50,49 +50,52 @@ void write_labels(const fs::path& bandai, const fs::path& out, bool merged) {
   }
 }
 
-const Bandai& bandai() {
-  static const Bandai b = [] {
-    Bandai x;
-    const char* data = std::getenv("DEEPSIG_DATA");
-    if (data == nullptr || *data == '\0') return x;
-    x.data = data;
-    if (!fs::exists(x.data / "bandai/labels.tsv") || !fs::is_directory(x.data / "cmu/amc")) return x;
-    x.dir = tmp_dir("bandai-eval");
-    const fs::path clip = x.data / "bandai/bvh/dataset-1_bow_active_001.bvh";
-    write_labels(x.data / "bandai", x.dir / "labels5.tsv", false);
-    write_labels(x.data / "bandai", x.dir / "merged.tsv", true);
-    const std::string bvh = quoted(x.data / "bandai/bvh"), cmu = quoted(x.data / "cmu/amc");
-    const std::string path_layout = quoted(fs::path(DEEPSIG_SAMPLE_DIR) / ".." / "examples/layouts/cmu62_path.layout");
-    auto in = [&](const char* name) { return quoted(x.dir / name); };
-    const std::vector<std::pair<std::string, int>> steps = {
-        {"layout " + quoted(clip) + " --name bandai22 -o " + in("bandai.layout"), 0},
-        {"layout " + quoted(clip) + " --name bandai22_path --path-channel -o " + in("bandai_path.layout"), 0},
-        {"train " + bvh + " --layout " + in("bandai.layout") + " --segments windows:30:8 -o " + in("bandai.dsm"), 0},
-        {"train " + bvh + " --layout " + in("bandai_path.layout") + " --segments windows:30:8 -o " + in("bandai_path.dsm"),
-         0},
-        // Status 2: 13_29-13_31 have no ASF in the corpus and are skipped.
-        {"train " + cmu + " -o " + in("cmu.dsm"), 2},
-        {"train " + cmu + " --layout " + path_layout + " -o " + in("cmu_path.dsm"), 2},
-    };
-    for (const auto& [args, status] : steps) {
-      const CliResult r = run_cli(args, x.dir);
-      if (r.status != status) {
-        ADD_FAILURE() << "deepsig " << args << ": status " << r.status << "\n" << r.err;
-        return x;
-      }
+// The layouts, the labels and two models in a folder of their own: `own` trains on the Bandai
+// clips, otherwise the CMU positions models (five channels, and cmu62_path.layout) are trained.
+// Two tests with two folders, so that ctest -j runs the two halves side by side and each stays
+// well inside the timeout under the sanitizers (the CMU trainings take minutes there).
+Bandai setup(bool own) {
+  Bandai x;
+  const char* data = std::getenv("DEEPSIG_DATA");
+  if (data == nullptr || *data == '\0') return x;
+  x.data = data;
+  if (!fs::exists(x.data / "bandai/labels.tsv") || !fs::is_directory(x.data / "cmu/amc")) return x;
+  x.dir = tmp_dir(own ? "bandai-eval-own" : "bandai-eval-cmu");
+  const fs::path clip = x.data / "bandai/bvh/dataset-1_bow_active_001.bvh";
+  write_labels(x.data / "bandai", x.dir / "labels5.tsv", false);
+  write_labels(x.data / "bandai", x.dir / "merged.tsv", true);
+  const std::string bvh = quoted(x.data / "bandai/bvh"), cmu = quoted(x.data / "cmu/amc");
+  const std::string path_layout = quoted(fs::path(DEEPSIG_SAMPLE_DIR) / ".." / "examples/layouts/cmu62_path.layout");
+  auto in = [&](const char* name) { return quoted(x.dir / name); };
+  std::vector<std::pair<std::string, int>> steps = {
+      {"layout " + quoted(clip) + " --name bandai22 -o " + in("bandai.layout"), 0},
+      {"layout " + quoted(clip) + " --name bandai22_path --path-channel -o " + in("bandai_path.layout"), 0},
+  };
+  if (own) {
+    steps.push_back({"train " + bvh + " --layout " + in("bandai.layout") + " --segments windows:30:8 -o " + in("bandai.dsm"), 0});
+    steps.push_back(
+        {"train " + bvh + " --layout " + in("bandai_path.layout") + " --segments windows:30:8 -o " + in("bandai_path.dsm"), 0});
+  } else {
+    // Status 2: 13_29-13_31 have no ASF in the corpus and are skipped.
+    steps.push_back({"train " + cmu + " -o " + in("cmu.dsm"), 2});
+    steps.push_back({"train " + cmu + " --layout " + path_layout + " -o " + in("cmu_path.dsm"), 2});
+  }
+  for (const auto& [args, status] : steps) {
+    const CliResult r = run_cli(args, x.dir);
+    if (r.status != status) {
+      ADD_FAILURE() << "deepsig " << args << ": status " << r.status << "\n" << r.err;
+      return x;
     }
-    x.ok = true;
-    return x;
-  }();
-  return b;
+  }
+  x.ok = true;
+  return x;
 }
 
 #define DEEPSIG_NEED_BANDAI()                                                                            \
   if (const char* d = std::getenv("DEEPSIG_DATA"); d == nullptr || *d == '\0')                           \
     GTEST_SKIP() << "DEEPSIG_DATA is not set (the Bandai clips are in ../shared/data): skipping";       \
   if (!fs::exists(fs::path(std::getenv("DEEPSIG_DATA")) / "bandai/labels.tsv"))                          \
-    GTEST_SKIP() << "no bandai/labels.tsv under DEEPSIG_DATA: skipping";                                 \
-  ASSERT_TRUE(bandai().ok) << "setting up the Bandai evaluation failed (see above)"
+    GTEST_SKIP() << "no bandai/labels.tsv under DEEPSIG_DATA: skipping"
 
 // P@7 of `method` in eval retrieval's --json output.
 double p_at_7(const std::string& json, const std::string& method) {
@@ -108,36 +111,33 @@ struct Row {
   double deep, deep_match;
 };
 
-std::string eval(const Row& row) {
-  const fs::path& dir = bandai().dir;
+std::string eval(const Bandai& b, const Row& row) {
+  const fs::path& dir = b.dir;
   std::string args = "eval retrieval --model " + quoted(dir / row.model) + " --labels " + quoted(dir / row.labels) +
                      " --match-segments windows:1s:0.25s --json";
   if (*row.layout != '\0') args += " --layout " + quoted(dir / row.layout);
-  const CliResult r = run_cli(args, bandai().dir);
+  const CliResult r = run_cli(args, dir);
   EXPECT_EQ(r.status, 0) << args << "\n" << r.err;
   EXPECT_NE(r.err.find("eval: 77 segments of 77 clips"), std::string::npos) << r.err;
   return r.out;
 }
 
 // The tables "After the size fix" (five channels), "Per label" and "The root's path as a
-// channel" of docs/evaluation.md: deep and deep-match P@7 of both protocols, both label sets and
-// both layouts; the baselines; and the per-label rows quoted there. One test, so that ctest -j
-// trains the four models once.
-TEST(BandaiEval, TheDocumentedTablesReproduce) {
+// channel" of docs/evaluation.md, protocol 1 (trained on the Bandai clips): deep and deep-match
+// P@7 for both label sets and both layouts, the baselines, and the per-label rows quoted there.
+TEST(BandaiEval, TrainedOnTheRigTheDocumentedTablesReproduce) {
   DEEPSIG_NEED_BANDAI();
+  const Bandai b = setup(true);
+  ASSERT_TRUE(b.ok) << "setting up the Bandai evaluation failed (see above)";
   const Row rows[] = {
       {"bandai.dsm", "", "labels5.tsv", 0.444, 0.405},
-      {"cmu.dsm", "bandai.layout", "labels5.tsv", 0.394, 0.395},
       {"bandai.dsm", "", "merged.tsv", 0.554, 0.560},
-      {"cmu.dsm", "bandai.layout", "merged.tsv", 0.532, 0.557},
       {"bandai_path.dsm", "", "labels5.tsv", 0.417, 0.399},
-      {"cmu_path.dsm", "bandai_path.layout", "labels5.tsv", 0.457, 0.458},
       {"bandai_path.dsm", "", "merged.tsv", 0.533, 0.562},
-      {"cmu_path.dsm", "bandai_path.layout", "merged.tsv", 0.563, 0.597},
   };
   std::vector<std::string> outs;
   for (const Row& row : rows) {
-    outs.push_back(eval(row));
+    outs.push_back(eval(b, row));
     const std::string what = std::string(row.model) + " " + row.labels;
     EXPECT_NEAR(p_at_7(outs.back(), "deep"), row.deep, 0.02) << what;
     EXPECT_NEAR(p_at_7(outs.back(), "deep-match"), row.deep_match, 0.02) << what;
@@ -150,7 +150,6 @@ TEST(BandaiEval, TheDocumentedTablesReproduce) {
   EXPECT_NEAR(p_at_7(p1, "euclidean"), 0.494, 0.005);
   EXPECT_NEAR(p_at_7(p1, "dtw"), 0.410, 0.005);
   EXPECT_NEAR(p_at_7(p1, "random"), 0.074, 0.005);
-  EXPECT_NEAR(p_at_7(outs[1], "euclidean"), 0.531, 0.005);
   // Per label: the Euclidean baseline finds walk-right (0.776) far better than deep-match
   // (0.327), and deep-match finds bow best (0.653).
   auto label_p7 = [](const std::string& json, const std::string& method, const std::string& label) {
@@ -162,6 +161,29 @@ TEST(BandaiEval, TheDocumentedTablesReproduce) {
   EXPECT_NEAR(label_p7(p1, "euclidean", "walk-right"), 0.776, 0.005);
   EXPECT_NEAR(label_p7(p1, "deep-match", "walk-right"), 0.327, 0.03);
   EXPECT_NEAR(label_p7(p1, "deep-match", "bow"), 0.653, 0.03);
+}
+
+// Protocol 2: the CMU positions models (five channels, and examples/layouts/cmu62_path.layout)
+// read through the Bandai layouts.
+TEST(BandaiEval, TrainedOnCmuTheDocumentedTablesReproduce) {
+  DEEPSIG_NEED_BANDAI();
+  const Bandai b = setup(false);
+  ASSERT_TRUE(b.ok) << "setting up the Bandai evaluation failed (see above)";
+  const Row rows[] = {
+      {"cmu.dsm", "bandai.layout", "labels5.tsv", 0.394, 0.395},
+      {"cmu.dsm", "bandai.layout", "merged.tsv", 0.532, 0.557},
+      {"cmu_path.dsm", "bandai_path.layout", "labels5.tsv", 0.457, 0.458},
+      {"cmu_path.dsm", "bandai_path.layout", "merged.tsv", 0.563, 0.597},
+  };
+  for (const Row& row : rows) {
+    const std::string out = eval(b, row);
+    const std::string what = std::string(row.model) + " " + row.labels;
+    EXPECT_NEAR(p_at_7(out, "deep"), row.deep, 0.02) << what;
+    EXPECT_NEAR(p_at_7(out, "deep-match"), row.deep_match, 0.02) << what;
+    if (row.labels == std::string("labels5.tsv")) {
+      EXPECT_NEAR(p_at_7(out, "euclidean"), 0.531, 0.005) << what;
+    }
+  }
 }
 
 }  // namespace
