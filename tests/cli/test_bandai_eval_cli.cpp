@@ -3,8 +3,10 @@
 // Bandai clips and the CMU positions models read through those layouts, and `eval retrieval`
 // over the contents with at least 5 clips, with and without walk-left/walk-right merged. Every
 // P@7 must be the documented one (to 0.02: the tables are rounded, and a compiler may change
-// the last bits of a trained model). Needs DEEPSIG_DATA (the clips are CC BY-NC 4.0 and stay in
-// ../shared); skips and says so without it. scripts/eval_bandai.sh runs the same and more.
+// the last bits of a trained model), for models trained with the AVX2 or AVX-512 kernels (on a
+// CPU with neither, the tests skip and say why). Needs DEEPSIG_DATA (the clips are CC BY-NC 4.0
+// and stay in ../shared); skips and says so without it. scripts/eval_bandai.sh runs the same
+// and more.
 #include "cli/cli_fixtures.hpp"
 
 #include <cmath>
@@ -97,6 +99,15 @@ Bandai setup(bool own) {
   if (!fs::exists(fs::path(std::getenv("DEEPSIG_DATA")) / "bandai/labels.tsv"))                          \
     GTEST_SKIP() << "no bandai/labels.tsv under DEEPSIG_DATA: skipping"
 
+// The documented numbers are for models trained with the AVX2 or AVX-512 kernels (the two give
+// the same models; the baseline kernels round differently and train other models,
+// docs/evaluation.md). True when `model` was trained with the baseline kernels.
+bool baseline_kernels(const Bandai& b, const char* model) {
+  const CliResult r = run_cli("info " + quoted(b.dir / model), b.dir);
+  EXPECT_EQ(r.status, 0) << r.err;
+  return r.out.find("trained with the baseline kernels") != std::string::npos;
+}
+
 // P@7 of `method` in eval retrieval's --json output.
 double p_at_7(const std::string& json, const std::string& method) {
   const std::size_t at = json.find("{\"name\": \"" + method + "\", ");
@@ -129,6 +140,7 @@ TEST(BandaiEval, TrainedOnTheRigTheDocumentedTablesReproduce) {
   DEEPSIG_NEED_BANDAI();
   const Bandai b = setup(true);
   ASSERT_TRUE(b.ok) << "setting up the Bandai evaluation failed (see above)";
+  if (baseline_kernels(b, "bandai.dsm")) GTEST_SKIP() << "this CPU trains with the baseline kernels; the tables are for AVX2/AVX-512";
   const Row rows[] = {
       {"bandai.dsm", "", "labels5.tsv", 0.444, 0.405},
       {"bandai.dsm", "", "merged.tsv", 0.554, 0.560},
@@ -169,6 +181,7 @@ TEST(BandaiEval, TrainedOnCmuTheDocumentedTablesReproduce) {
   DEEPSIG_NEED_BANDAI();
   const Bandai b = setup(false);
   ASSERT_TRUE(b.ok) << "setting up the Bandai evaluation failed (see above)";
+  if (baseline_kernels(b, "cmu.dsm")) GTEST_SKIP() << "this CPU trains with the baseline kernels; the tables are for AVX2/AVX-512";
   const Row rows[] = {
       {"cmu.dsm", "bandai.layout", "labels5.tsv", 0.394, 0.395},
       {"cmu.dsm", "bandai.layout", "merged.tsv", 0.532, 0.557},
