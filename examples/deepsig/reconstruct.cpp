@@ -114,7 +114,7 @@ Pieces cut_pieces(const deepsig::Model& model, const deepsig::Clip& clip, const 
 std::vector<std::uint32_t> repaired_columns(const deepsig::BoundLayout& bound, const deepsig::Skeleton& s, std::size_t c) {
   std::vector<std::uint32_t> cols;
   for (const std::uint32_t d : bound.channel_dofs(c)) {
-    if (s.dof_joint(d) != 0) cols.push_back(d);
+    if (s.dof_joint(d) != bound.root_joint()) cols.push_back(d);
   }
   return cols;
 }
@@ -173,6 +173,13 @@ int cmd_reconstruct(const Args& a) {
   }
   const auto t0 = std::chrono::steady_clock::now();
   const deepsig::FeatureExtractor fx(model.layout(), model.features(), l.clip.skeleton);
+  if (repaired_columns(fx.bound(), l.clip.skeleton, channel).empty()) {
+    // A path channel (deepsig layout --path-channel) holds only the root's DOFs, which a repair
+    // keeps: they are where this clip's actor stands.
+    throw input_error("channel '" + *channel_name + "' holds only the root's DOFs (" +
+                      l.clip.skeleton.joint(fx.bound().root_joint()).name +
+                      "), which a repair keeps as the clip's own position and heading: nothing to repair");
+  }
   const Pieces pieces = cut_pieces(model, l.clip, fx, spec);
   // The clip itself may be in the database: it must not repair itself.
   std::error_code ec;
@@ -455,7 +462,7 @@ int eval_reconstruction(const Args& a, const std::vector<std::string>& data) {
         } else if (method == Method::mean_pose) {
           const auto all_cols = fx.bound().channel_dofs(channel);
           for (std::size_t k = 0; k < all_cols.size(); ++k) {
-            if (clip.skeleton.dof_joint(all_cols[k]) == 0) continue;
+            if (clip.skeleton.dof_joint(all_cols[k]) == fx.bound().root_joint()) continue;
             const double mean = std::atan2(sin_sum[channel][k], cos_sum[channel][k]) * (180.0 / 3.14159265358979323846);
             for (std::size_t f = 0; f < out.frames(); ++f) out(f, all_cols[k]) = mean;
           }

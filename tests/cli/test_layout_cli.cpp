@@ -99,6 +99,16 @@ TEST(LayoutCli, PathChannelIsASixthChannel) {
               dir);
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("01_01.bvh"), std::string::npos) << r.out;
+  // The path is the root's own: a repair keeps it, so repairing that channel is an error.
+  r = run_cli("reconstruct --db " + db + " --model " + model + " " + sample("cmu/bvh/01_01.bvh") + " --channel path -o " +
+                  quoted(dir / "repaired.bvh"),
+              dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("channel 'path' holds only the root's DOFs (Hips), which a repair keeps as the clip's own "
+                       "position and heading: nothing to repair"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir / "repaired.bvh"));
   // The --cpp struct has the six channels too.
   r = run_cli("layout " + sample("cmu/bvh/01_01.bvh") + " --name cgspeed --path-channel --cpp", dir);
   ASSERT_EQ(r.status, 0) << r.err;

@@ -10,10 +10,13 @@
 #include <cmath>
 #include <filesystem>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "deepsig/io/amc.hpp"
 #include "deepsig/io/asf.hpp"
+#include "deepsig/io/bvh.hpp"
+#include "deepsig/io/layout_file.hpp"
 #include "deepsig/motion/cmu_layout.hpp"
 
 using namespace deepsig;
@@ -197,6 +200,60 @@ TEST(TransplantChannel, LeavesTheRootAndOtherChannelsAlone) {
       } else {
         EXPECT_EQ(out(f, d), target(f, d)) << f << " " << d;  // the root among them
       }
+    }
+  }
+}
+
+// A rig with a motionless dummy root above the real one (Bandai-Namco's joint_Root above Hips):
+// the root a repair keeps is the layout's (Hips, the joint of its first translation DOF), not
+// skeleton joint 0. Repairing the torso used to copy the donor's Hips position and heading,
+// moving the repaired clip to where the donor stood.
+TEST(TransplantChannel, KeepsTheLayoutsRootBelowADummyRoot) {
+  const Clip plain = read_bvh(fs::path(DEEPSIG_SAMPLE_DIR) / "cmu/bvh/01_01.bvh");
+  std::string text = write_bvh(plain.skeleton, plain.motion);
+  const std::size_t root = text.find("ROOT "), motion = text.find("MOTION\n");
+  ASSERT_NE(root, std::string::npos);
+  ASSERT_NE(motion, std::string::npos);
+  std::string wrapped = text.substr(0, root);
+  wrapped.append("ROOT joint_Root\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\nJOINT ");
+  wrapped.append(text, root + 5, motion - root - 5);
+  wrapped.append("}\n");
+  const std::size_t first_line = text.find('\n', text.find("Frame Time:", motion)) + 1;
+  wrapped.append(text, motion, first_line - motion);
+  for (std::size_t at = first_line; at < text.size();) {
+    const std::size_t end = text.find('\n', at);
+    wrapped.append("0 0 0 0 0 0 ");
+    wrapped.append(text, at, end - at + 1);
+    at = end + 1;
+  }
+  const Clip clip = parse_bvh(wrapped, "dummy.bvh");
+  const LayoutSpec spec = parse_layout(
+      "layout dummy\nchannel left_arm\n  rotations LeftArm LeftForeArm LeftHand\n"
+      "channel torso\n  positions Hips\n  rotations Hips Spine\n",
+      "dummy.layout");
+  const BoundLayout bound(spec, clip.skeleton, false), plain_bound(spec, plain.skeleton, false);
+  ASSERT_EQ(clip.skeleton.joint(1).name, "Hips");
+  EXPECT_EQ(bound.root_joint(), 1u);
+  EXPECT_EQ(plain_bound.root_joint(), 0u);
+  const Joint& hips = clip.skeleton.joint(1);
+  Motion donor = clip.motion;
+  for (std::size_t f = 0; f < donor.frames(); ++f) {
+    for (std::size_t d = 0; d < donor.dofs(); ++d) donor(f, d) += 5.0;
+    for (std::size_t k = 0; k < 3; ++k) donor(f, hips.first_dof + k) += 1000.0;  // the donor stood elsewhere
+  }
+  const std::vector<FrameRange> pieces{{0, static_cast<std::uint32_t>(clip.motion.frames() - 1)}};
+  Motion out = clip.motion;
+  transplant_channel(out, bound, clip.skeleton, 1, pieces, single(pieces),
+                     [&](std::uint32_t) { return DonorClip{&donor, &bound, &clip.skeleton}; });
+  const std::size_t spine = clip.skeleton.joint(*clip.skeleton.find_joint("Spine")).first_dof;
+  for (std::size_t f = 0; f < out.frames(); f += 17) {
+    for (std::size_t k = 0; k < hips.dof_count; ++k) {
+      EXPECT_EQ(out(f, hips.first_dof + k), clip.motion(f, hips.first_dof + k)) << "frame " << f << " Hips DOF " << k;
+    }
+    // The Spine is the donor's (5 degrees off the clip's; the warping path's smoothing moves the
+    // last frames by a fraction of a degree).
+    for (std::size_t k = 0; k < 3; ++k) {
+      EXPECT_NEAR(angle_error(out(f, spine + k), donor(f, spine + k)), 0.0, 0.5) << "frame " << f << " Spine DOF " << k;
     }
   }
 }

@@ -9,7 +9,7 @@
 //     (the paper's method); without one the query is the Hamming distance over the healthy
 //     channels only (a baseline);
 //  3. transplant_channel: each donor segment is aligned to its piece by DTW over the healthy
-//     channels' rotation DOFs (squared differences in degrees, the skeleton root's DOFs left
+//     channels' rotation DOFs (squared differences in degrees, the layout root's DOFs left
 //     out: a clip's position and heading are its own), and the donor's values of the bad
 //     channel's DOFs are copied along the warping path (read as a smoothed map from piece frames
 //     to fractional donor frames, interpolated). Several donors per piece are averaged. Across
@@ -17,9 +17,11 @@
 //     frames, each donor continuing past its segment in its own clip, so the repaired channel
 //     has no jumps. Angles are blended and averaged through their wrapped
 //     difference (the short way round).
-// DOFs of the skeleton's root in the bad channel (the torso channel holds them in the CMU
-// layout) are not copied: a donor's root position and heading say where the donor stood, not
-// where the repaired clip's actor stands; they keep the clip's values.
+// DOFs of the layout's root in the bad channel (BoundLayout::root_joint: the CMU root, or Hips
+// below a dummy root such as Bandai-Namco's joint_Root; the torso channel holds them in the CMU
+// layout, the path channel in a layout with_path_channel) are not copied: a donor's root
+// position and heading say where the donor stood, not where the repaired clip's actor stands;
+// they keep the clip's values.
 #pragma once
 
 #include <algorithm>
@@ -179,7 +181,7 @@ inline std::vector<std::uint32_t> alignment_columns(const BoundLayout& b, const 
   for (std::size_t c = 0; c < b.channel_count(); ++c) {
     if (c == skip) continue;
     for (const std::uint32_t d : b.channel_dofs(c)) {
-      if (s.dof_joint(d) != 0 && is_rotation(s.dof_kind(d))) cols.push_back(d);
+      if (s.dof_joint(d) != b.root_joint() && is_rotation(s.dof_kind(d))) cols.push_back(d);
     }
   }
   return cols;
@@ -274,7 +276,7 @@ inline void transplant_channel(Motion& target, const BoundLayout& bound, const S
   std::vector<std::size_t> fill_at;
   const auto channel_cols = bound.channel_dofs(channel);
   for (std::size_t k = 0; k < channel_cols.size(); ++k) {
-    if (skeleton.dof_joint(channel_cols[k]) != 0) {
+    if (skeleton.dof_joint(channel_cols[k]) != bound.root_joint()) {
       fill.push_back(channel_cols[k]);
       fill_at.push_back(k);
     }

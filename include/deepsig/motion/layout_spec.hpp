@@ -105,6 +105,10 @@ class BoundLayout {
   [[nodiscard]] std::span<const float> weights() const noexcept { return weights_; }
   /// Values per frame of the bound skeleton.
   [[nodiscard]] std::size_t skeleton_dof_count() const noexcept { return skeleton_dofs_; }
+  /// The layout's root: the joint of its first translation DOF in skeleton order (the CMU root;
+  /// `Hips` below a dummy root such as Bandai-Namco's joint_Root), else joint 0. Features are
+  /// relative to it, and a channel repair keeps its DOFs (index/repair.hpp).
+  [[nodiscard]] std::size_t root_joint() const noexcept { return root_; }
 
  private:
   std::vector<std::vector<std::uint32_t>> dofs_;
@@ -112,6 +116,7 @@ class BoundLayout {
   std::vector<std::uint32_t> weighted_dofs_;
   std::vector<float> weights_;
   std::size_t skeleton_dofs_ = 0;
+  std::size_t root_ = 0;
 };
 
 // ---- implementation ------------------------------------------------------------------------
@@ -297,6 +302,13 @@ inline BoundLayout::BoundLayout(const LayoutSpec& spec, const Skeleton& s, bool 
   if (!missing.empty()) {
     throw skeleton_error("skeleton '" + s.name() + "' does not fit layout '" + spec.name + "': " + missing);
   }
+  std::size_t root_dof = s.dof_count();
+  for (const std::vector<std::uint32_t>& ch : dofs_) {
+    for (const std::uint32_t d : ch) {
+      if (!is_rotation(s.dof_kind(d)) && d < root_dof) root_dof = d;
+    }
+  }
+  root_ = root_dof < s.dof_count() ? s.dof_joint(root_dof) : 0;
 }
 
 DEEPSIG_END_NAMESPACE

@@ -115,11 +115,7 @@ inline FeatureExtractor::FeatureExtractor(const LayoutSpec& layout, const Featur
   fk_.resize(skeleton.joint_count());
   // The root the features are relative to: the joint of the layout's first translation DOF
   // (the CMU root; Hips below a dummy root such as Bandai-Namco's joint_Root), else joint 0.
-  std::size_t root_dof = skeleton.dof_count();
-  for (std::size_t c = 0; c < bound_.channel_count(); ++c)
-    for (const std::uint32_t d : bound_.channel_dofs(c))
-      if (!is_rotation_[d] && d < root_dof) root_dof = d;
-  root_ = root_dof < skeleton.dof_count() ? static_cast<std::uint32_t>(skeleton.dof_joint(root_dof)) : 0u;
+  root_ = static_cast<std::uint32_t>(bound_.root_joint());
   size_ = skeleton_size(skeleton, root_);
 }
 
