@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include "io/dummy_root.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -293,25 +295,8 @@ TEST(Features, BothKindsWorkOnABvhRigWithItsOwnLayout) {
 // translation DOF, Hips), so they are the same as without the dummy.
 TEST(Features, ADummyRootAboveTheLayoutsRootChangesNothing) {
   const Clip clip = read_bvh(kSample / "cmu/bvh/01_01.bvh");
-  std::string text = write_bvh(clip.skeleton, clip.motion);
-  // Wrap the hierarchy in joint_Root and give every frame its six zero values first.
-  const std::size_t root = text.find("ROOT ");
-  const std::size_t motion = text.find("MOTION\n");
-  ASSERT_NE(root, std::string::npos);
-  ASSERT_NE(motion, std::string::npos);
-  std::string wrapped = text.substr(0, root);
-  wrapped.append("ROOT joint_Root\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\nJOINT ");
-  wrapped.append(text, root + 5, motion - root - 5);
-  wrapped.append("}\n");
-  const std::size_t frames_at = text.find("Frame Time:", motion);
-  const std::size_t first_line = text.find('\n', frames_at) + 1;
-  wrapped.append(text, motion, first_line - motion);
-  for (std::size_t at = first_line; at < text.size();) {
-    const std::size_t end = text.find('\n', at);
-    wrapped.append("0 0 0 0 0 0 ");
-    wrapped.append(text, at, end - at + 1);
-    at = end + 1;
-  }
+  // The hierarchy wrapped in joint_Root, every frame given its six zero values first.
+  const std::string wrapped = deepsig_test::with_dummy_root(write_bvh(clip.skeleton, clip.motion));
   const Clip dummy = parse_bvh(wrapped, "dummy.bvh");
   ASSERT_EQ(dummy.skeleton.joint_count(), clip.skeleton.joint_count() + 1);
   const LayoutSpec spec = bvh_spec();

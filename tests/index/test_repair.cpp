@@ -18,6 +18,7 @@
 #include "deepsig/io/bvh.hpp"
 #include "deepsig/io/layout_file.hpp"
 #include "deepsig/motion/cmu_layout.hpp"
+#include "io/dummy_root.hpp"
 
 using namespace deepsig;
 namespace fs = std::filesystem;
@@ -210,22 +211,7 @@ TEST(TransplantChannel, LeavesTheRootAndOtherChannelsAlone) {
 // moving the repaired clip to where the donor stood.
 TEST(TransplantChannel, KeepsTheLayoutsRootBelowADummyRoot) {
   const Clip plain = read_bvh(fs::path(DEEPSIG_SAMPLE_DIR) / "cmu/bvh/01_01.bvh");
-  std::string text = write_bvh(plain.skeleton, plain.motion);
-  const std::size_t root = text.find("ROOT "), motion = text.find("MOTION\n");
-  ASSERT_NE(root, std::string::npos);
-  ASSERT_NE(motion, std::string::npos);
-  std::string wrapped = text.substr(0, root);
-  wrapped.append("ROOT joint_Root\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\nJOINT ");
-  wrapped.append(text, root + 5, motion - root - 5);
-  wrapped.append("}\n");
-  const std::size_t first_line = text.find('\n', text.find("Frame Time:", motion)) + 1;
-  wrapped.append(text, motion, first_line - motion);
-  for (std::size_t at = first_line; at < text.size();) {
-    const std::size_t end = text.find('\n', at);
-    wrapped.append("0 0 0 0 0 0 ");
-    wrapped.append(text, at, end - at + 1);
-    at = end + 1;
-  }
+  const std::string wrapped = deepsig_test::with_dummy_root(write_bvh(plain.skeleton, plain.motion));
   const Clip clip = parse_bvh(wrapped, "dummy.bvh");
   const LayoutSpec spec = parse_layout(
       "layout dummy\nchannel left_arm\n  rotations LeftArm LeftForeArm LeftHand\n"
