@@ -410,11 +410,9 @@ int cmd_layout(const Args& a) {
     throw input_error(file + ": could not recognise the joints for: " + m +
                       " (write the layout by hand: docs/layout.md; `deepsig info --joints " + file + "` lists the joints)");
   }
-  if (a.flag("path-channel")) {
-    // The root's translations and its joint leave the torso for a channel of their own.
-    st.spec = deepsig::with_path_channel(std::move(st.spec));
-    st.notes.push_back("# path: the root's translations and trajectory are their own channel, 'path' (--path-channel)");
-  }
+  const bool path = a.flag("path-channel");
+  // The root's translations and its joint leave the torso for a channel of their own.
+  if (path) st.spec = deepsig::with_path_channel(std::move(st.spec));
   // The result must bind to the file it came from.
   (void)deepsig::BoundLayout(st.spec, l.clip.skeleton, true);
   std::string text;
@@ -425,12 +423,13 @@ int cmd_layout(const Args& a) {
            "# Every joint below was recognised by its name: check each guess, edit what is wrong,\n"
            "# then pass the file to `deepsig train --layout` (docs/layout.md).\n";
     for (const auto& n : st.notes) text += n + "\n";
+    if (path) text += "# path: the root's translations and trajectory are their own channel, 'path' (--path-channel)\n";
     text += deepsig::format_layout(st.spec);
   }
   if (const auto out = a.value("output")) {
     deepsig::write_file_atomic(*out, text);
     std::fprintf(stderr, "wrote %s: layout %s, %zu channels (%zu guesses to check)\n", out->c_str(), st.spec.name.c_str(),
-                 st.spec.channels.size(), st.notes.size() - (a.flag("path-channel") ? 1 : 0));
+                 st.spec.channels.size(), st.notes.size());
   } else {
     std::fputs(text.c_str(), stdout);
   }

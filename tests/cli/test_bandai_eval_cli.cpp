@@ -133,6 +133,19 @@ std::string eval(const Bandai& b, const Row& row) {
   return r.out;
 }
 
+// Runs eval retrieval for each row and checks its deep and deep-match P@7; returns the outputs.
+template <std::size_t N>
+std::vector<std::string> check_rows(const Bandai& b, const Row (&rows)[N]) {
+  std::vector<std::string> outs;
+  for (const Row& row : rows) {
+    outs.push_back(eval(b, row));
+    const std::string what = std::string(row.model) + " " + row.labels;
+    EXPECT_NEAR(p_at_7(outs.back(), "deep"), row.deep, 0.02) << what;
+    EXPECT_NEAR(p_at_7(outs.back(), "deep-match"), row.deep_match, 0.02) << what;
+  }
+  return outs;
+}
+
 // The tables "After the size fix" (five channels), "Per label" and "The root's path as a
 // channel" of docs/evaluation.md, protocol 1 (trained on the Bandai clips): deep and deep-match
 // P@7 for both label sets and both layouts, the baselines, and the per-label rows quoted there.
@@ -147,13 +160,7 @@ TEST(BandaiEval, TrainedOnTheRigTheDocumentedTablesReproduce) {
       {"bandai_path.dsm", "", "labels5.tsv", 0.417, 0.399},
       {"bandai_path.dsm", "", "merged.tsv", 0.533, 0.562},
   };
-  std::vector<std::string> outs;
-  for (const Row& row : rows) {
-    outs.push_back(eval(b, row));
-    const std::string what = std::string(row.model) + " " + row.labels;
-    EXPECT_NEAR(p_at_7(outs.back(), "deep"), row.deep, 0.02) << what;
-    EXPECT_NEAR(p_at_7(outs.back(), "deep-match"), row.deep_match, 0.02) << what;
-  }
+  const std::vector<std::string> outs = check_rows(b, rows);
   // The baselines do not depend on the model, but for Euclidean, which standardizes with the
   // model's statistics.
   const std::string& p1 = outs[0];
@@ -188,15 +195,10 @@ TEST(BandaiEval, TrainedOnCmuTheDocumentedTablesReproduce) {
       {"cmu_path.dsm", "bandai_path.layout", "labels5.tsv", 0.457, 0.458},
       {"cmu_path.dsm", "bandai_path.layout", "merged.tsv", 0.563, 0.597},
   };
-  for (const Row& row : rows) {
-    const std::string out = eval(b, row);
-    const std::string what = std::string(row.model) + " " + row.labels;
-    EXPECT_NEAR(p_at_7(out, "deep"), row.deep, 0.02) << what;
-    EXPECT_NEAR(p_at_7(out, "deep-match"), row.deep_match, 0.02) << what;
-    if (row.labels == std::string("labels5.tsv")) {
-      EXPECT_NEAR(p_at_7(out, "euclidean"), 0.531, 0.005) << what;
-    }
-  }
+  const std::vector<std::string> outs = check_rows(b, rows);
+  // Euclidean standardizes with the model's statistics: the same for both CMU models' inputs.
+  EXPECT_NEAR(p_at_7(outs[0], "euclidean"), 0.531, 0.005);
+  EXPECT_NEAR(p_at_7(outs[2], "euclidean"), 0.531, 0.005);
 }
 
 }  // namespace

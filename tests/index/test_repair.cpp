@@ -50,7 +50,7 @@ constexpr std::size_t kLeftArm = 0, kTorso = 4;
 std::vector<std::uint32_t> filled_columns(std::size_t channel) {
   std::vector<std::uint32_t> cols;
   for (const std::uint32_t d : sample().bound->channel_dofs(channel))
-    if (sample().skeleton.dof_joint(d) != 0) cols.push_back(d);
+    if (sample().skeleton.dof_joint(d) != sample().bound->root_joint()) cols.push_back(d);
   return cols;
 }
 
