@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The Bandai-Namco evaluation of docs/evaluation.md ("Another studio's rig"): a starter layout
-# written by `deepsig layout` (unedited), retrieval over the contents with at least 5 clips (each
+# written by `deepsig layout` (unedited; its `size Head Foot_L` line measures this rig, whose
+# rest pose does not stand upright, by a bone chain), retrieval over the contents with at least 5 clips (each
 # clip one segment) for a model trained on the Bandai clips and for the CMU positions model read
 # through the Bandai layout, and the two cross-rig queries against the CMU corpus; then the same
 # with the root's path as a sixth channel (`deepsig layout --path-channel`, and for CMU
@@ -115,6 +116,18 @@ echo "== CMU exercises (protocol 1): five channels, then the path channel"
 for model in cmu_pos cmu_path; do
   "$deepsig" eval retrieval --model "$out/$model.dsm" --labels "$DEEPSIG_DATA/cmu/labels/mocap6/segments.tsv" \
     --asf "$DEEPSIG_DATA/cmu/asf/14.asf" --fit "$DEEPSIG_DATA/cmu/amc" --segments windows:120:30
+done
+# The path weight chosen without the Bandai labels: the six-channel CMU model's deep P@7 on
+# HDM05 and the CMU exercises for each weight (docs/evaluation.md: both pick 1, or near it).
+for w in 0.5 1 2 3 5 8; do
+  printf '== held-out path weight %s: HDM05 ' "$w"
+  "$deepsig" eval retrieval --model "$out/cmu_path.dsm" --labels "$DEEPSIG_DATA/hdm05/labels.tsv" --fit "$DEEPSIG_DATA/cmu/amc" \
+    --segments windows:120:30 --weights "1,1,1,1,1,$w" --json 2>/dev/null | grep -o '"name": "deep", "p_at_1": [0-9.]*, "p_at_7": [0-9.]*' \
+    | sed 's/.*"p_at_7": //' | tr '\n' ' '
+  printf 'CMU exercises '
+  "$deepsig" eval retrieval --model "$out/cmu_path.dsm" --labels "$DEEPSIG_DATA/cmu/labels/mocap6/segments.tsv" \
+    --asf "$DEEPSIG_DATA/cmu/asf/14.asf" --fit "$DEEPSIG_DATA/cmu/amc" --segments windows:120:30 --weights "1,1,1,1,1,$w" \
+    --json 2>/dev/null | grep -o '"name": "deep", "p_at_1": [0-9.]*, "p_at_7": [0-9.]*' | sed 's/.*"p_at_7": //'
 done
 # Cross-rig with the path channel: every Bandai run and walk clip against CMU windows of 0.8 s.
 skipped_ok "$deepsig" index --model "$out/cmu_path.dsm" "$DEEPSIG_DATA/cmu/amc" --segments windows:96:24 -o "$out/cmu_path_w96.dsdb"

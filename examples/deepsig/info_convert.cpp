@@ -44,7 +44,10 @@ void info_model(const std::string& file, bool json, bool& first) {
   const deepsig::Model m = deepsig::read_model(file);
   const std::uint32_t fp = deepsig::model_fingerprint(m);
   // The version serialize_model writes for m, which is the file's: 4 with sections.
-  const std::uint32_t version = !m.training_kernel_set().empty() || m.has_denoiser() ? 4u : m.format_version();
+  const std::uint32_t version = deepsig::detail::model_has_sections(m) ? 4u : m.format_version();
+  const std::vector<std::string>& ends = m.layout().size_joints;
+  const std::string size_rule =
+      ends.empty() ? std::string("rest-pose height") : "rest-pose bone chain " + ends[0] + " to " + ends[1];
   const std::string kernels = m.training_kernel_set().empty() ? std::string("not recorded") : m.training_kernel_set();
   std::string denoiser = "none";
   if (m.has_denoiser()) {
@@ -59,9 +62,11 @@ void info_model(const std::string& file, bool json, bool& first) {
       std::printf("%s%s", c ? ", " : "", json_string(m.layout().channels[c].name).c_str());
     }
     std::printf("], \"features\": \"%s\", \"frames\": %u, \"layers\": \"%s\", \"bits\": %zu, \"trained\": %s, "
-                "\"seed\": %llu, \"fingerprint\": \"%s\", \"training_kernel_set\": %s, \"denoiser\": ",
+                "\"size_joints\": %s, \"seed\": %llu, \"fingerprint\": \"%s\", \"training_kernel_set\": %s, "
+                "\"denoiser\": ",
                 std::string(deepsig::feature_kind_name(m.features().kind)).c_str(), m.features().frames,
                 m.layers_string().c_str(), m.signature_bits(), m.trained() ? "true" : "false",
+                ends.empty() ? "null" : ("[" + json_string(ends[0]) + ", " + json_string(ends[1]) + "]").c_str(),
                 static_cast<unsigned long long>(m.options().seed), hex32(fp).c_str(),
                 m.training_kernel_set().empty() ? "null" : json_string(m.training_kernel_set()).c_str());
     if (m.has_denoiser()) {
@@ -71,12 +76,12 @@ void info_model(const std::string& file, bool json, bool& first) {
       std::printf("null}");
     }
   } else {
-    std::printf("%s: deepsig model (format %u), layout %s: %s; features %s x %u frames; layers %s, %zu-bit "
+    std::printf("%s: deepsig model (format %u), layout %s: %s; features %s x %u frames (size: %s); layers %s, %zu-bit "
                 "signatures; %s, seed %llu, %u epochs (Gaussian layer) / %u (binary), fine-tuning %u epochs; "
                 "trained with the %s kernels; denoiser %s; fingerprint %s\n",
                 file.c_str(), version, m.layout().name.c_str(), channel_list(m).c_str(),
                 std::string(deepsig::feature_kind_name(m.features().kind)).c_str(), m.features().frames,
-                m.layers_string().c_str(), m.signature_bits(), m.trained() ? "trained" : "untrained",
+                size_rule.c_str(), m.layers_string().c_str(), m.signature_bits(), m.trained() ? "trained" : "untrained",
                 static_cast<unsigned long long>(m.options().seed), m.options().layers.gaussian.epochs,
                 m.options().layers.bernoulli.epochs, m.options().finetune.epochs, kernels.c_str(), denoiser.c_str(),
                 hex32(fp).c_str());

@@ -259,6 +259,22 @@ Starter starter_layout(const deepsig::Skeleton& sk, const deepsig::Motion& motio
   st.spec.channels.push_back(std::move(torso));
   for (const auto& ch : st.spec.channels)
     if (ch.dofs.empty()) st.missing.push_back("every joint of channel " + ch.name);
+  // A rest pose that does not stand upright (Bandai-Namco's bones lie along their x axes) has a
+  // height that says little about the body: measure it by the chain from the head to the left
+  // foot, which in the CMU and HDM05 T-poses is 0.95-0.99 of the height (docs/features.md).
+  const auto foot = first(Side::left, Part::foot);
+  if (head && foot) {
+    const double height = deepsig::skeleton_size(sk, *root);
+    const double chain = deepsig::skeleton_chain_length(sk, *head, *foot);
+    if (height < 0.9 * chain) {
+      st.spec.size_joints = {joints[*head].name, joints[*foot].name};
+      char buf[200];
+      std::snprintf(buf, sizeof buf, "the rest pose's height (%.4g) is less than 0.9 of the bone chain %s to %s (%.4g)",
+                    height, joints[*head].name.c_str(), joints[*foot].name.c_str(), chain);
+      st.notes.push_back("# guess: the rest pose does not stand upright: " + std::string(buf) +
+                         ", so the size is that chain (the size line)");
+    }
+  }
   return st;
 }
 
@@ -297,8 +313,8 @@ std::string cpp_struct_name(std::string_view name) {
   return id + "_layout";
 }
 
-// The C++ layout struct of `deepsig layout --cpp`: the members SkeletonLayout, HasVelocityWeights
-// and HasChannelJoints read, so make_layout_spec<T>() gives back `s` (tests/layout_cpp/ compiles
+// The C++ layout struct of `deepsig layout --cpp`: the members SkeletonLayout, HasVelocityWeights,
+// HasChannelJoints and HasSizeJoints read, so make_layout_spec<T>() gives back `s` (tests/layout_cpp/ compiles
 // the output for the sample rigs and checks that).
 std::string cpp_layout(const deepsig::LayoutSpec& s) {
   std::vector<deepsig::DofSpec> dofs;
@@ -335,6 +351,10 @@ std::string cpp_layout(const deepsig::LayoutSpec& s) {
       for (const auto& j : ch.joints) out.append(" ").append(cpp_string(j)).append(",");
     out += "\n  }};\n";
     channels("joint_channels", true);
+  }
+  if (!s.size_joints.empty()) {
+    out.append("  static constexpr std::array<std::string_view, 2> size_joints{{").append(cpp_string(s.size_joints[0]));
+    out.append(", ").append(cpp_string(s.size_joints[1])).append("}};\n");
   }
   out += "};\nstatic_assert(deepsig::layout_is_valid<" + id + ">());\n";
   return out;

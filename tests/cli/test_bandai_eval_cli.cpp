@@ -146,8 +146,8 @@ std::vector<std::string> check_rows(const Bandai& b, const Row (&rows)[N]) {
   return outs;
 }
 
-// The tables "After the size fix" (five channels), "Per label" and "The root's path as a
-// channel" of docs/evaluation.md, protocol 1 (trained on the Bandai clips): deep and deep-match
+// The tables of "A rig that does not stand upright" in docs/evaluation.md (the starter
+// layouts' `size Head Foot_L`), protocol 1 (trained on the Bandai clips): deep and deep-match
 // P@7 for both label sets and both layouts, the baselines, and the per-label rows quoted there.
 TEST(BandaiEval, TrainedOnTheRigTheDocumentedTablesReproduce) {
   DEEPSIG_NEED_BANDAI();
@@ -155,22 +155,22 @@ TEST(BandaiEval, TrainedOnTheRigTheDocumentedTablesReproduce) {
   ASSERT_TRUE(b.ok) << "setting up the Bandai evaluation failed (see above)";
   if (baseline_kernels(b, "bandai.dsm")) GTEST_SKIP() << "this CPU trains with the baseline kernels; the tables are for AVX2/AVX-512";
   const Row rows[] = {
-      {"bandai.dsm", "", "labels5.tsv", 0.444, 0.405},
-      {"bandai.dsm", "", "merged.tsv", 0.554, 0.560},
-      {"bandai_path.dsm", "", "labels5.tsv", 0.417, 0.399},
-      {"bandai_path.dsm", "", "merged.tsv", 0.533, 0.562},
+      {"bandai.dsm", "", "labels5.tsv", 0.405, 0.408},
+      {"bandai.dsm", "", "merged.tsv", 0.536, 0.573},
+      {"bandai_path.dsm", "", "labels5.tsv", 0.400, 0.416},
+      {"bandai_path.dsm", "", "merged.tsv", 0.533, 0.579},
   };
   const std::vector<std::string> outs = check_rows(b, rows);
   // The baselines do not depend on the model, but for Euclidean, which standardizes with the
   // model's statistics.
   const std::string& p1 = outs[0];
-  EXPECT_NEAR(p_at_7(p1, "simhash"), 0.309, 0.005);
-  EXPECT_NEAR(p_at_7(p1, "pcasign"), 0.222, 0.005);
-  EXPECT_NEAR(p_at_7(p1, "euclidean"), 0.494, 0.005);
+  EXPECT_NEAR(p_at_7(p1, "simhash"), 0.324, 0.005);
+  EXPECT_NEAR(p_at_7(p1, "pcasign"), 0.249, 0.005);
+  EXPECT_NEAR(p_at_7(p1, "euclidean"), 0.501, 0.005);
   EXPECT_NEAR(p_at_7(p1, "dtw"), 0.410, 0.005);
   EXPECT_NEAR(p_at_7(p1, "random"), 0.074, 0.005);
   // Per label: the Euclidean baseline finds walk-right (0.776) far better than deep-match
-  // (0.327), and deep-match finds bow best (0.653).
+  // (0.286), and deep-match finds bow best (0.633).
   auto label_p7 = [](const std::string& json, const std::string& method, const std::string& label) {
     const std::size_t m = json.find("{\"name\": \"" + method + "\", ");
     const std::size_t at = json.find("{\"label\": \"" + label + "\", ", m);
@@ -178,8 +178,8 @@ TEST(BandaiEval, TrainedOnTheRigTheDocumentedTablesReproduce) {
     return at == std::string::npos ? -1.0 : number_after(json, "\"p_at_7\": ", at);
   };
   EXPECT_NEAR(label_p7(p1, "euclidean", "walk-right"), 0.776, 0.005);
-  EXPECT_NEAR(label_p7(p1, "deep-match", "walk-right"), 0.327, 0.03);
-  EXPECT_NEAR(label_p7(p1, "deep-match", "bow"), 0.653, 0.03);
+  EXPECT_NEAR(label_p7(p1, "deep-match", "walk-right"), 0.286, 0.03);
+  EXPECT_NEAR(label_p7(p1, "deep-match", "bow"), 0.633, 0.03);
 }
 
 // Protocol 2: the CMU positions models (five channels, and examples/layouts/cmu62_path.layout)
@@ -190,15 +190,15 @@ TEST(BandaiEval, TrainedOnCmuTheDocumentedTablesReproduce) {
   ASSERT_TRUE(b.ok) << "setting up the Bandai evaluation failed (see above)";
   if (baseline_kernels(b, "cmu.dsm")) GTEST_SKIP() << "this CPU trains with the baseline kernels; the tables are for AVX2/AVX-512";
   const Row rows[] = {
-      {"cmu.dsm", "bandai.layout", "labels5.tsv", 0.394, 0.395},
-      {"cmu.dsm", "bandai.layout", "merged.tsv", 0.532, 0.557},
-      {"cmu_path.dsm", "bandai_path.layout", "labels5.tsv", 0.457, 0.458},
-      {"cmu_path.dsm", "bandai_path.layout", "merged.tsv", 0.563, 0.597},
+      {"cmu.dsm", "bandai.layout", "labels5.tsv", 0.433, 0.429},
+      {"cmu.dsm", "bandai.layout", "merged.tsv", 0.596, 0.579},
+      {"cmu_path.dsm", "bandai_path.layout", "labels5.tsv", 0.461, 0.469},
+      {"cmu_path.dsm", "bandai_path.layout", "merged.tsv", 0.607, 0.612},
   };
   const std::vector<std::string> outs = check_rows(b, rows);
   // Euclidean standardizes with the model's statistics: the same for both CMU models' inputs.
-  EXPECT_NEAR(p_at_7(outs[0], "euclidean"), 0.531, 0.005);
-  EXPECT_NEAR(p_at_7(outs[2], "euclidean"), 0.531, 0.005);
+  EXPECT_NEAR(p_at_7(outs[0], "euclidean"), 0.532, 0.005);
+  EXPECT_NEAR(p_at_7(outs[2], "euclidean"), 0.532, 0.005);
 }
 
 }  // namespace

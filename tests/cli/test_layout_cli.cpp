@@ -50,6 +50,8 @@ TEST(LayoutCli, StarterLayoutTrainsIndexesAndQueries) {
             std::string::npos)
       << text;
   EXPECT_NE(text.find("channel right_leg\n  rotations RightUpLeg RightLeg\n"), std::string::npos) << text;
+  // A T-pose stands upright: its height is the size, no size line.
+  EXPECT_EQ(text.find("\nsize "), std::string::npos) << text;
   const std::string model = quoted(dir / "rig.dsm"), db = quoted(dir / "rig.dsdb");
   // 131_01.bvh is another rig (3ds Max names): train on 01_01.bvh only.
   r = run_cli("train " + sample("cmu/bvh/01_01.bvh") + " --layout " + rig + " --epochs 10 --finetune 2 -o " + model, dir);
@@ -153,8 +155,45 @@ TEST(LayoutCli, ALayoutThatDoesNotFitIsOneLine) {
   EXPECT_FALSE(fs::exists(dir / "x.dsm"));
 }
 
-// The Bandai-Namco rig (DEEPSIG_DATA): the starter layout needs no edits, names its 15 guesses,
-// binds, and gives the CMU layout's positions shape (4, 4, 4, 4, 5 joints).
+// A rig whose rest pose lies along its bones' x axes, as Bandai-Namco's does
+// (tests/data/lying_rig.bvh, written for this test: Hips with the Unity-style joints below it,
+// every bone along x, 60 frames of made-up motion). Its rest-pose height (94.19, the reach) is
+// not its size: the starter layout measures it by the chain from the head to the left foot,
+// the model records that, and info says so.
+TEST(LayoutCli, ARestPoseLyingFlatIsMeasuredByABoneChain) {
+  const fs::path dir = tmp_dir("layout-lying");
+  const std::string rig = quoted(fs::path(DEEPSIG_TEST_DATA_DIR) / "lying_rig.bvh");
+  const std::string layout = quoted(dir / "lying.layout"), model = quoted(dir / "lying.dsm");
+  CliResult r = run_cli("layout " + rig + " --name lying -o " + layout, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string text = slurp(dir / "lying.layout");
+  EXPECT_NE(text.find("# guess: the rest pose does not stand upright: the rest pose's height (94.19) is less than 0.9 of "
+                      "the bone chain Head to Foot_L (133.3), so the size is that chain (the size line)\n"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("\nlayout lying\nsize Head Foot_L\nchannel left_arm\n"), std::string::npos) << text;
+  r = run_cli("train " + rig + " --layout " + layout + " --segments windows:20:5 --epochs 2 --finetune 1 -o " + model, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = run_cli("info " + model, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("features positions x 50 frames (size: rest-pose bone chain Head to Foot_L);"), std::string::npos)
+      << r.out;
+  r = run_cli("info " + model + " --json", dir);
+  EXPECT_NE(r.out.find("\"size_joints\": [\"Head\", \"Foot_L\"]"), std::string::npos) << r.out;
+  // A size joint the rig lacks is named with its near match, like a channel's bone.
+  std::string wrong = text;
+  wrong.replace(wrong.find("size Head Foot_L"), 16, "size head Foot_L");
+  std::ofstream(dir / "wrong.layout", std::ios::binary) << wrong;
+  r = run_cli("train " + rig + " --layout " + quoted(dir / "wrong.layout") + " --segments windows:20:5 --epochs 2 -o " +
+                  quoted(dir / "wrong.dsm"),
+              dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("no joint 'head' for the size (the skeleton has 'Head')"), std::string::npos) << r.err;
+}
+
+// The Bandai-Namco rig (DEEPSIG_DATA): the starter layout needs no edits, names its 16 guesses
+// (15 joints and the size), binds, and gives the CMU layout's positions shape (4, 4, 4, 4, 5
+// joints).
 TEST(LayoutCli, BandaiRigNeedsNoEdits) {
   const char* data = std::getenv("DEEPSIG_DATA");
   if (data == nullptr || *data == '\0') GTEST_SKIP() << "DEEPSIG_DATA is not set (the Bandai clips are in ../shared/data)";
@@ -163,7 +202,13 @@ TEST(LayoutCli, BandaiRigNeedsNoEdits) {
   const fs::path dir = tmp_dir("layout-bandai");
   const CliResult r = run_cli("layout " + quoted(clip) + " --name bandai22", dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_EQ(count(r.out, "# guess: "), 15u) << r.out;
+  EXPECT_EQ(count(r.out, "# guess: "), 16u) << r.out;
+  // Its rest pose lies along the bones' x axes: the size is the chain from the head to the left foot.
+  EXPECT_NE(r.out.find("# guess: the rest pose does not stand upright: the rest pose's height (94.24) is less than 0.9 of "
+                       "the bone chain Head to Foot_L (134.5), so the size is that chain (the size line)\n"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("\nlayout bandai22\nsize Head Foot_L\nchannel left_arm\n"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("# guess: Hips is the root (the first joint whose position channels move)"), std::string::npos)
       << r.out;  // not the all-zero joint_Root above it
   EXPECT_NE(r.out.find("channel left_arm\n  rotations UpperArm_L LowerArm_L Hand_L\n  joints UpperArm_L LowerArm_L Hand_L "
@@ -180,6 +225,9 @@ TEST(LayoutCli, BandaiRigNeedsNoEdits) {
   ASSERT_EQ(cpp.status, 0) << cpp.err;
   EXPECT_NE(cpp.out.find("struct bandai22_layout {"), std::string::npos) << cpp.out;
   EXPECT_NE(cpp.out.find("{\"UpperArm_L\", deepsig::DofKind::rx},"), std::string::npos) << cpp.out;
+  EXPECT_NE(cpp.out.find("  static constexpr std::array<std::string_view, 2> size_joints{{\"Head\", \"Foot_L\"}};\n"),
+            std::string::npos)
+      << cpp.out;
 }
 
 }  // namespace

@@ -36,7 +36,7 @@ TEST(RetrievalCli, TrainIndexAndInfo) {
                        " kernels; denoiser 160-128 top RBM, "),
             std::string::npos)
       << r.out;
-  EXPECT_NE(r.out.find("features positions x 50 frames; layers 200-128-64-32, 160-bit signatures"), std::string::npos)
+  EXPECT_NE(r.out.find("features positions x 50 frames (size: rest-pose height); layers 200-128-64-32, 160-bit signatures"), std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("deepsig database (format 2)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("in 8 clips, 5 x 32-bit signatures; model: layout cmu62, features positions"), std::string::npos)

@@ -43,8 +43,8 @@ const Loaded& walk() {
   return l;
 }
 
-std::vector<std::vector<float>> features(const Loaded& l, FeatureKind kind, FrameRange r, std::uint32_t frames = 50) {
-  const LayoutSpec spec = make_layout_spec<CmuLayout>();
+std::vector<std::vector<float>> features(const Loaded& l, FeatureKind kind, FrameRange r, std::uint32_t frames = 50,
+                                         const LayoutSpec& spec = make_layout_spec<CmuLayout>()) {
   FeatureExtractor fx(spec, FeatureSpec{kind, frames}, l.skeleton);
   std::vector<std::vector<float>> out(fx.channels());
   std::vector<std::span<float>> spans;
@@ -137,6 +137,68 @@ TEST(Features, SkeletonSizeIsMeasuredBelowTheRoot) {
   EXPECT_THROW((void)skeleton_size(plain, plain.joint_count()), shape_error);
 }
 
+// The bone chain between two joints: up to their common ancestor and down, whatever the
+// direction of the bones at rest (the rig lying along x measures the same).
+TEST(Features, SkeletonChainLengthIsTheRestPoseBonesBetweenTwoJoints) {
+  const std::string upright = small_rig(false, "0 90 0");
+  const Skeleton s = parse_bvh(upright, "plain.bvh").skeleton;
+  const auto at = [&](const Skeleton& k, const char* name) {
+    for (std::size_t i = 0; i < k.joint_count(); ++i)
+      if (k.joint(i).name == name) return i;
+    ADD_FAILURE() << "no joint " << name;
+    return std::size_t{0};
+  };
+  EXPECT_NEAR(skeleton_chain_length(s, at(s, "Head"), at(s, "Foot")), 150.0, 1e-9);  // 50 + 10 + 10 + 80
+  EXPECT_NEAR(skeleton_chain_length(s, at(s, "Foot"), at(s, "Head")), 150.0, 1e-9);
+  EXPECT_NEAR(skeleton_chain_length(s, at(s, "Head_end"), at(s, "Foot_end")), 185.0, 1e-9);  // + 20 + 15
+  EXPECT_NEAR(skeleton_chain_length(s, at(s, "Spine"), at(s, "Head")), 50.0, 1e-9);           // one bone, down the tree
+  EXPECT_NEAR(skeleton_chain_length(s, at(s, "Head"), at(s, "Head")), 0.0, 1e-12);
+  // Every bone along x: the rest pose's height is gone, the chain is the same.
+  std::string lying = upright;
+  for (const auto& [from, to] : {std::pair{"OFFSET 10 0 0", "OFFSET 0 0 10"}, std::pair{"OFFSET 0 10 0", "OFFSET 10 0 0"},
+                                 std::pair{"OFFSET 0 50 0", "OFFSET 50 0 0"}, std::pair{"OFFSET 0 20 0", "OFFSET 20 0 0"},
+                                 std::pair{"OFFSET 0 -80 0", "OFFSET -80 0 0"}}) {
+    const std::size_t k = lying.find(from);
+    ASSERT_NE(k, std::string::npos) << from;
+    lying.replace(k, std::string_view(from).size(), to);
+  }
+  const Skeleton flat = parse_bvh(lying, "lying.bvh").skeleton;
+  EXPECT_LT(skeleton_size(flat), 0.6 * skeleton_size(s));  // the reach from Hips, 84
+  EXPECT_NEAR(skeleton_chain_length(flat, at(flat, "Head"), at(flat, "Foot")), 150.0, 1e-9);
+  EXPECT_THROW((void)skeleton_chain_length(s, 0, s.joint_count()), shape_error);
+}
+
+// A layout's size_joints divide every position by the bone chain instead of the rest pose's
+// height: the same features, scaled by height / chain.
+TEST(Features, SizeJointsMeasureTheSkeletonByTheirBoneChain) {
+  const Loaded& l = walk();
+  LayoutSpec sized = make_layout_spec<CmuLayout>();
+  sized.size_joints = {"head", "lfoot"};
+  const double height = skeleton_size(l.skeleton);
+  const double chain = skeleton_chain_length(l.skeleton, *l.skeleton.find_joint("head"), *l.skeleton.find_joint("lfoot"));
+  EXPECT_GT(chain / height, 0.95);  // CMU's T-pose: the chain is nearly the height (docs/features.md)
+  EXPECT_LT(chain / height, 1.0);
+  const auto plain = features(l, FeatureKind::positions, {40, 139});
+  const auto scaled = features(l, FeatureKind::positions, {40, 139}, 50, sized);
+  std::size_t moved = 0;
+  for (std::size_t c = 0; c < plain.size(); ++c) {
+    for (std::size_t i = 0; i < plain[c].size(); ++i) {
+      ASSERT_NEAR(scaled[c][i], plain[c][i] * height / chain, 1e-4 + 1e-5 * std::abs(plain[c][i])) << c << " " << i;
+      if (std::abs(scaled[c][i] - plain[c][i]) > 1e-3) ++moved;
+    }
+  }
+  EXPECT_GT(moved, 100u);
+  // A joint the skeleton lacks is named, like a channel's.
+  sized.size_joints = {"Head", "lfoot"};
+  try {
+    const FeatureExtractor fx(sized, FeatureSpec{FeatureKind::positions, 50}, l.skeleton);
+    FAIL() << "expected skeleton_error";
+  } catch (const skeleton_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no joint 'Head' for the size (the skeleton has 'head')"), std::string::npos)
+        << e.what();
+  }
+}
+
 // What docs/features.md says of the Bandai-Namco clips: measured from Hips, every clip's size
 // is one of its two skeletons' (94.2 or 99.2 cm), although 22 of them have their first position
 // in the room as the Hips OFFSET.
@@ -152,6 +214,11 @@ TEST(Features, SkeletonSizeIgnoresWhereTheRootStarts) {
     ASSERT_EQ(c.skeleton.joint(1).name, "Hips");
     const double size = skeleton_size(c.skeleton, 1);
     EXPECT_TRUE(std::abs(size - 94.2) < 0.1 || std::abs(size - 99.2) < 0.1) << entry.path() << ": " << size;
+    // The two rest-pose heights are one body: the bone chain from the head to the left foot
+    // (the starter layout's size line) is the same in every clip.
+    EXPECT_NEAR(skeleton_chain_length(c.skeleton, *c.skeleton.find_joint("Head"), *c.skeleton.find_joint("Foot_L")), 134.46,
+                0.01)
+        << entry.path();
     if (norm(c.skeleton.joint(1).offset) > 300.0) ++far;
     ++checked;
   }
@@ -420,6 +487,21 @@ TEST(Features, APathChannelIsTheTorsosTrajectoryOnItsOwn) {
     }
     EXPECT_GT(travel, 0.1) << feature_kind_name(kind);  // the walk goes somewhere: the path is not all zeros
   }
+}
+
+// A compile-time layout's size_joints (HasSizeJoints) reach the run-time layout.
+struct SizedCmuLayout : CmuLayout {
+  static constexpr std::array<std::string_view, 2> size_joints{{"head", "lfoot"}};
+};
+static_assert(HasSizeJoints<SizedCmuLayout> && !HasSizeJoints<CmuLayout>);
+
+TEST(Features, CompileTimeSizeJointsReachTheRunTimeLayout) {
+  const LayoutSpec spec = make_layout_spec<SizedCmuLayout>();
+  EXPECT_EQ(spec.size_joints, (std::vector<std::string>{"head", "lfoot"}));
+  EXPECT_TRUE(make_layout_spec<CmuLayout>().size_joints.empty());
+  const BoundLayout bound(spec, walk().skeleton, true);
+  ASSERT_TRUE(bound.size_joints().has_value());
+  EXPECT_EQ(walk().skeleton.joint((*bound.size_joints())[1]).name, "lfoot");
 }
 
 TEST(Features, RunTimeLayoutGivesTheCompileTimeVelocityWeights) {

@@ -119,7 +119,17 @@ TEST(LayoutFile, EveryMistakeIsAParseErrorAtItsPlace) {
             "rig.layout:5:1: error: channel 'd' lists no joints but channel 'c' does (either every channel has a "
             "joints line, for positions features, or none)");
   EXPECT_EQ(layout_error("layout x\nchannel c\n dofs a.rx\n bones a\n"),
-            "rig.layout:4:2: error: unknown keyword 'bones' (layout, channel, dofs, rotations, positions, weights, joints)");
+            "rig.layout:4:2: error: unknown keyword 'bones' (layout, size, channel, dofs, rotations, positions, weights, "
+            "joints)");
+  EXPECT_EQ(layout_error("size Head Foot\nlayout x\n"), "rig.layout:1:1: error: expected 'layout NAME' before 'size'");
+  EXPECT_EQ(layout_error("layout x\nchannel c\n dofs a.rx\nsize Head Foot\n"),
+            "rig.layout:4:1: error: 'size' must come before the channels");
+  EXPECT_EQ(layout_error("layout x\nsize Head Foot\nsize Head Toe\n"), "rig.layout:3:1: error: a second 'size' line");
+  EXPECT_EQ(layout_error("layout x\nsize Head\n"),
+            "rig.layout:2:10: error: expected two joints after 'size' (the ends of the bone chain that measures the "
+            "skeleton, for example Head Foot_L), found end of line");
+  EXPECT_EQ(layout_error("layout x\nsize Head Head\n"), "rig.layout:2:11: error: 'size' names 'Head' twice");
+  EXPECT_EQ(layout_error("layout x\nsize Head Foot Toe\n"), "rig.layout:2:16: error: unexpected 'Toe' at the end of the line");
   EXPECT_EQ(layout_error("layout x y\n"), "rig.layout:1:10: error: unexpected 'y' at the end of the line");
 }
 
@@ -196,6 +206,27 @@ TEST(LayoutFile, ForeignRigRoundTripsAndNamesAreChecked) {
   EXPECT_THROW((void)format_layout(bad), error);
 }
 
+// `size A B` (LayoutSpec::size_joints) reads, writes back after the layout line, and binds to
+// the skeleton's joints by name like the channels, naming a missing one with its near match.
+TEST(LayoutFile, SizeJointsReadWriteAndBind) {
+  std::string text = kRig;
+  text.replace(text.find("channel arm"), 0, "size Hand_L Spine  # the bone chain that measures the skeleton\n");
+  const LayoutSpec s = parse_layout(text, "rig.layout");
+  EXPECT_EQ(s.size_joints, (std::vector<std::string>{"Hand_L", "Spine"}));
+  const std::string back = format_layout(s);
+  EXPECT_NE(back.find("layout tiny\nsize Hand_L Spine\nchannel arm\n"), std::string::npos) << back;
+  EXPECT_EQ(parse_layout(back, "again"), s);
+  EXPECT_TRUE(parse_layout(kRig, "rig.layout").size_joints.empty());
+  EXPECT_EQ(format_layout(parse_layout(kRig, "rig.layout")).find("size"), std::string::npos);
+  LayoutSpec bad = s;
+  bad.size_joints.pop_back();
+  EXPECT_THROW(bad.validate(), error);
+  bad.size_joints = {"Spine", "Spine"};
+  EXPECT_THROW(bad.validate(), error);
+  bad.size_joints = {"Spine", ""};
+  EXPECT_THROW(bad.validate(), error);
+}
+
 // A parsed layout binds to a BVH skeleton by name, and the binding names every missing bone.
 TEST(LayoutFile, BindsToABvhSkeleton) {
   const std::string bvh =
@@ -223,6 +254,21 @@ TEST(LayoutFile, BindsToABvhSkeleton) {
     EXPECT_EQ(m.find("no bone 'Elbow'"), m.rfind("no bone 'Elbow'")) << m;
     EXPECT_NE(m.find("no bone 'UpperArm_l' (the skeleton has 'UpperArm_L')"), std::string::npos) << m;
   }
+  LayoutSpec sized = s;
+  sized.size_joints = {"hand_l", "Spine"};
+  try {
+    const BoundLayout b(sized, clip.skeleton, true);
+    FAIL() << "expected skeleton_error";
+  } catch (const skeleton_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no joint 'hand_l' for the size (the skeleton has 'Hand_L')"), std::string::npos)
+        << e.what();
+  }
+  sized.size_joints = {"Hand_L", "Spine"};
+  const BoundLayout b(sized, clip.skeleton, true);
+  ASSERT_TRUE(b.size_joints().has_value());
+  EXPECT_EQ(clip.skeleton.joint((*b.size_joints())[0]).name, "Hand_L");
+  EXPECT_EQ(clip.skeleton.joint((*b.size_joints())[1]).name, "Spine");
+  EXPECT_FALSE(bound.size_joints().has_value());
 }
 
 }  // namespace

@@ -30,3 +30,5 @@ deepsig_layout_cpp_test(cmu_bvh cmu/bvh/01_01.bvh)               # CMU BVH names
 deepsig_layout_cpp_test(max_bvh cmu/bvh/131_01.bvh -DODD_NAME=ON) # 3ds Max names; a name C++ cannot take as is
 deepsig_layout_cpp_test(cmu_asf cmu/asf/16.asf)                  # an ASF skeleton alone (name VICON)
 deepsig_layout_cpp_test(cmu_amc cmu/amc/16_15.amc -DNAME=cmu62)  # an AMC, its ASF found beside it
+# A rest pose lying along x (tests/data/lying_rig.bvh): the struct gets size_joints.
+deepsig_layout_cpp_test(lying_bvh ../tests/data/lying_rig.bvh -DNAME=lying)

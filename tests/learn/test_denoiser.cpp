@@ -290,6 +290,52 @@ TEST(ModelVersion4, BadSectionsAreFormatErrors) {
   expect_error(resealed(b), "not finite");
 }
 
+// The layout's size_joints live in a SIZE section of their own (version 4), outside the
+// fingerprint's range: the encoder's bytes are those of the file without them.
+TEST(ModelVersion4, SizeJointsRoundTripInTheirSection) {
+  deepsig::Model m = golden_with_denoiser();
+  EXPECT_THROW(m.set_size_joints({"Head"}), deepsig::error);
+  EXPECT_THROW(m.set_size_joints({"Head", "Head"}), deepsig::error);
+  EXPECT_TRUE(m.layout().size_joints.empty());
+  m.set_size_joints({"Head", "Foot_L"});
+  const std::string bytes = deepsig::serialize_model(m);
+  ASSERT_NE(bytes.find("SIZE"), std::string::npos);
+  const deepsig::Model back = deepsig::parse_model_bytes(bytes);
+  EXPECT_EQ(back.layout().size_joints, (std::vector<std::string>{"Head", "Foot_L"}));
+  EXPECT_EQ(back, m);
+  EXPECT_EQ(deepsig::serialize_model(back), bytes);
+  EXPECT_EQ(deepsig::model_fingerprint(back), 0xc7fd3109u);
+  // A version-2 model with size joints is written as version 4.
+  deepsig::Model v2 = deepsig::read_model(std::string(DEEPSIG_TEST_DATA_DIR) + "/model_v2.dsm");
+  v2.set_size_joints({"Head", "Foot_L"});
+  const std::string v4 = deepsig::serialize_model(v2);
+  EXPECT_EQ(v4[8], 4);
+  EXPECT_EQ(deepsig::parse_model_bytes(v4).layout().size_joints, v2.layout().size_joints);
+  auto expect_error = [&](const std::string& b, const std::string& needle) {
+    try {
+      (void)deepsig::parse_model_bytes(b, "m.dsm");
+      ADD_FAILURE() << "accepted; expected " << needle;
+    } catch (const deepsig::format_error& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  const std::size_t count = bytes.find("SIZE") + 12;  // after the tag and the u64 size
+  std::string b = bytes;
+  b[count] = 3;
+  expect_error(resealed(b), "the size section names 3 joints, not 2");
+  b = bytes;
+  b.replace(b.find("Foot_L"), 6, "Head_L");
+  EXPECT_EQ(deepsig::parse_model_bytes(resealed(b)).layout().size_joints[1], "Head_L");  // the names are read as written
+  b[b.find("Head_L") - 4] = 4;  // the name's length 6 -> 4: "Head" twice
+  expect_error(resealed(b), "invalid size joints: layout 'tiny3': size_joints names 'Head' twice");
+  b = bytes;
+  b[b.find("Foot_L") - 4] = 4;  // "Foot", and two of the section's bytes left over
+  expect_error(resealed(b), "section 'SIZE' has 2 bytes its content does not account for");
+  b = bytes;
+  b.replace(b.find("SIZE"), 4, "KSET");
+  expect_error(resealed(b), "appears twice");
+}
+
 TEST(ModelVersion4, DenoiserMustFitTheSignatures) {
   deepsig::Model m = deepsig::read_model(std::string(DEEPSIG_TEST_DATA_DIR) + "/model_v2.dsm");
   EXPECT_THROW(m.set_denoiser(SignatureDenoiser(3, 4, 8)), deepsig::shape_error);

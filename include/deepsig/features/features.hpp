@@ -33,7 +33,9 @@
 //     joint (12, 12, 12, 12, 15 for CmuLayout).
 // The size of a skeleton (skeleton_size, taken below the root above) is the height of its rest
 // pose: the vertical extent of the root and the joints below it with every rotation at zero
-// (for CMU ASF files and BVH T-poses, feet to head), wherever the root's offset puts it.
+// (for CMU ASF files and BVH T-poses, feet to head), wherever the root's offset puts it; or,
+// when the layout names two size_joints (a rig whose rest pose does not stand upright), the
+// length of the rest pose's bone chain between them (skeleton_chain_length).
 //
 // Standardization (per column mean and deviation) is not done here: it belongs to the model,
 // which fits it at training time (learn/standardize.hpp).
@@ -95,6 +97,14 @@ struct FeatureSpec {
 /// lies along its bones' x axes), and to 1 for a single point. Throws shape_error if `root` is
 /// not a joint of `s` (an empty skeleton gives 1). O(joints).
 [[nodiscard]] double skeleton_size(const Skeleton& s, std::size_t root = 0);
+
+/// The length of the bone chain between joints `a` and `b` in the skeleton's rest pose: the
+/// sum of the distances from each joint to its parent on the path from `a` up to their
+/// nearest common ancestor and down to `b`. It does not depend on how the rest pose is bent,
+/// so it measures a rig that does not stand upright at rest the way skeleton_size measures
+/// one that does (LayoutSpec::size_joints). Throws shape_error if `a` or `b` is not a joint of
+/// `s`. O(joints).
+[[nodiscard]] double skeleton_chain_length(const Skeleton& s, std::size_t a, std::size_t b);
 
 /// Feature vectors of many segments: one row-major matrix per channel, one row per segment,
 /// rows in the order they were added. The views are valid until the next add.

@@ -7,6 +7,7 @@
 //
 //   # deepsig layout: lines are a keyword and its arguments; '#' starts a comment
 //   layout bandai22
+//   size Head Foot_L                           # optional: the size is this rest-pose bone chain
 //   channel left_arm
 //     rotations UpperArm_L LowerArm_L Hand_L   # rx ry rz of each joint, in that order
 //     joints UpperArm_L LowerArm_L Hand_L
@@ -16,7 +17,8 @@
 //     weights 0 0 0 1 1 1 1                    # optional: one per DOF of the channel
 //     joints Hips Spine Chest Head
 //
-// Keywords: `layout NAME` (once, first), `channel NAME` (starts a channel), and inside a
+// Keywords: `layout NAME` (once, first), `size JOINT JOINT` (optional, once, before the
+// channels: LayoutSpec::size_joints), `channel NAME` (starts a channel), and inside a
 // channel `dofs`, `rotations`, `positions` (append DOFs, may repeat), `weights` (one number per
 // DOF of the channel, given after its DOFs; default 1 for rotations and 0 for translations),
 // `joints` (append joints, may repeat). Bone and joint names are tokens without blanks; a '#'
@@ -135,6 +137,19 @@ inline LayoutSpec parse_layout(std::string_view text, const std::string& file) {
       if (name.empty()) cur.fail_here("expected the layout's name after 'layout', found " + cur.describe_here());
       spec.name = std::string(name);
       layout_at = cur.offset_of(keyword);
+    } else if (keyword == "size") {
+      if (layout_at == std::string_view::npos) cur.fail_at(cur.offset_of(keyword), "expected 'layout NAME' before 'size'");
+      if (!spec.channels.empty()) cur.fail_at(cur.offset_of(keyword), "'size' must come before the channels");
+      if (!spec.size_joints.empty()) cur.fail_at(cur.offset_of(keyword), "a second 'size' line");
+      for (int k = 0; k < 2; ++k) {
+        const std::string_view j = token();
+        if (j.empty()) {
+          cur.fail_here("expected two joints after 'size' (the ends of the bone chain that measures the skeleton, for "
+                        "example Head Foot_L), found " + cur.describe_here());
+        }
+        if (k == 1 && j == spec.size_joints[0]) cur.fail_at(cur.offset_of(j), "'size' names " + quote_token(j) + " twice");
+        spec.size_joints.emplace_back(j);
+      }
     } else if (keyword == "channel") {
       if (layout_at == std::string_view::npos) {
         cur.fail_at(cur.offset_of(keyword), "expected 'layout NAME' before the first channel");
@@ -209,7 +224,7 @@ inline LayoutSpec parse_layout(std::string_view text, const std::string& file) {
       if (!any) cur.fail_here("expected at least one joint after 'joints', found " + cur.describe_here());
     } else {
       cur.fail_at(cur.offset_of(keyword), "unknown keyword " + quote_token(keyword) +
-                                              " (layout, channel, dofs, rotations, positions, weights, joints)");
+                                              " (layout, size, channel, dofs, rotations, positions, weights, joints)");
     }
     if (!cur.at_eol()) {
       const std::string_view extra = token();
@@ -259,6 +274,14 @@ inline std::string format_layout(const LayoutSpec& spec) {
   spec.validate();
   lf::check_name("the layout name", spec.name);
   std::string out = "# deepsig layout file (docs/layout.md)\nlayout " + spec.name + "\n";
+  if (!spec.size_joints.empty()) {
+    out += "size";
+    for (const std::string& j : spec.size_joints) {
+      lf::check_name("size joint", j);
+      out += " " + j;
+    }
+    out += "\n";
+  }
   for (const ChannelSpecRt& ch : spec.channels) {
     lf::check_name("channel name", ch.name);
     out += "channel " + ch.name + "\n";

@@ -40,6 +40,7 @@
 // Version 4 (what a trained Model writes) is version 2's fields followed by sections:
 //   u32 S (at most 16), S x { 4-byte tag, u64 payload size, payload }, each tag at most once:
 //   "KSET"  string: the kernel set training ran with (math/cpu.hpp)
+//   "SIZE"  u32 N (2), N strings: the layout's size_joints (motion/layout_spec.hpp), when it has them
 //   "TRBM"  the denoiser (learn/denoiser.hpp): u32 channels, u32 bits per channel, u32 hidden,
 //           options (u32 epochs, u32 batch size, f32 learning rate, f32 initial and final
 //           momentum, u32 switch epoch, f32 weight decay, f32 init stddev, f32 corrupt fraction,
@@ -115,6 +116,9 @@ class Model {
   [[nodiscard]] const std::string& training_kernel_set() const noexcept { return training_kernel_set_; }
   /// Sets the record (for loading and tests); at most 255 bytes (deepsig::error).
   void set_training_kernel_set(std::string name);
+  /// Sets the layout's size_joints (for the model reader: a version 4 file keeps them in a
+  /// section after the encoder). Throws deepsig::error if the layout would be invalid.
+  void set_size_joints(std::vector<std::string> joints);
   /// The top RBM that fills in a missing channel (learn/denoiser.hpp), or an empty one.
   [[nodiscard]] const SignatureDenoiser& denoiser() const noexcept { return denoiser_; }
   [[nodiscard]] bool has_denoiser() const noexcept { return !denoiser_.empty(); }

@@ -196,17 +196,25 @@ consteval std::array<ChannelDef, C> make_channels(const std::array<ChannelSpec, 
 ///   static constexpr std::array<ChannelDef, C> joint_channels{...};  // partition of
 ///                                  // channel_joints, one per channel, same names and order
 ///   static constexpr std::array<float, M> velocity_weights{...};     // one per channel_dofs entry
+///   static constexpr std::array<std::string_view, 2> size_joints{"Head", "Foot_L"};
 ///
 /// `channel_joints` feed `positions` features (features/features.hpp): each channel's joint
 /// positions from forward kinematics. `velocity_weights` weigh each channel DOF in the joint
 /// rotation speed of automatic segmentation (motion/segment.hpp). A layout without them still
-/// works with `angles` features and unit weights.
+/// works with `angles` features and unit weights. `size_joints` (LayoutSpec::size_joints)
+/// measures the skeleton's size as the rest pose's bone chain between two joints instead of
+/// the rest pose's height, for rigs whose rest pose does not stand upright.
 template <class L>
 concept HasChannelJoints = SkeletonLayout<L> && requires {
   typename std::integral_constant<std::size_t, L::channel_joints.size()>;
   typename std::integral_constant<std::size_t, L::joint_channels.size()>;
 } && detail::kIsStdArrayOf<decltype(L::channel_joints), std::string_view> &&
                            detail::kIsStdArrayOf<decltype(L::joint_channels), ChannelDef>;
+
+template <class L>
+concept HasSizeJoints = SkeletonLayout<L> && requires {
+  typename std::integral_constant<std::size_t, L::size_joints.size()>;
+} && detail::kIsStdArrayOf<decltype(L::size_joints), std::string_view>;
 
 template <class L>
 concept HasVelocityWeights = SkeletonLayout<L> && requires {

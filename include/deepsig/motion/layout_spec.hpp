@@ -13,6 +13,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -51,6 +52,14 @@ struct ChannelSpecRt {
 struct LayoutSpec {
   std::string name;
   std::vector<ChannelSpecRt> channels;
+  /// How the features measure the skeleton's size (they divide positions by it, so that one
+  /// model serves tall and short bodies and rigs in other length units). Empty: the height of
+  /// the rest pose (skeleton_size in features/features.hpp). Two joints, for a rig whose rest
+  /// pose does not stand upright (Bandai-Namco's lies along its bones' x axes): the length of
+  /// the rest pose's bone chain between them (skeleton_chain_length), for example the head and
+  /// a foot. In the upright T-poses of CMU and HDM05 the chain from `head` to `lfoot` is
+  /// 0.95-0.99 of the height, so the two measures agree across rigs (docs/features.md).
+  std::vector<std::string> size_joints;
 
   [[nodiscard]] std::size_t channel_count() const noexcept { return channels.size(); }
   /// True when every channel lists joints (so `positions` features are available).
@@ -109,6 +118,8 @@ class BoundLayout {
   /// `Hips` below a dummy root such as Bandai-Namco's joint_Root), else joint 0. Features are
   /// relative to it, and a channel repair keeps its DOFs (index/repair.hpp).
   [[nodiscard]] std::size_t root_joint() const noexcept { return root_; }
+  /// The two joints of LayoutSpec::size_joints, if the layout names them.
+  [[nodiscard]] const std::optional<std::array<std::uint32_t, 2>>& size_joints() const noexcept { return size_joints_; }
 
  private:
   std::vector<std::vector<std::uint32_t>> dofs_;
@@ -117,6 +128,7 @@ class BoundLayout {
   std::vector<float> weights_;
   std::size_t skeleton_dofs_ = 0;
   std::size_t root_ = 0;
+  std::optional<std::array<std::uint32_t, 2>> size_joints_;
 };
 
 // ---- implementation ------------------------------------------------------------------------
@@ -160,6 +172,11 @@ inline void LayoutSpec::validate() const {
     all_joints = all_joints && !ch.joints.empty();
   }
   if (any_joints && !all_joints) fail("some channels list joints and others do not");
+  if (!size_joints.empty()) {
+    if (size_joints.size() != 2) fail("size_joints holds " + std::to_string(size_joints.size()) + " joints, not 0 or 2");
+    if (size_joints[0].empty() || size_joints[1].empty()) fail("size_joints has an empty joint name");
+    if (size_joints[0] == size_joints[1]) fail("size_joints names '" + size_joints[0] + "' twice (a chain needs two joints)");
+  }
   for (std::size_t c = 0; c < channels.size(); ++c)
     for (const DofSpec& d : channels[c].dofs)
       for (std::size_t k = 0; k <= c; ++k)
@@ -194,6 +211,11 @@ LayoutSpec make_layout_spec() {
     }
     spec.channels.push_back(std::move(ch));
   }
+  if constexpr (HasSizeJoints<L>) {
+    static_assert(L::size_joints.size() == 2, "size_joints names two joints: the ends of the bone chain that measures the size");
+    for (const std::string_view j : L::size_joints) spec.size_joints.emplace_back(j);
+  }
+  spec.validate();
   return spec;
 }
 
@@ -298,6 +320,22 @@ inline BoundLayout::BoundLayout(const LayoutSpec& spec, const Skeleton& s, bool 
       }
       joints_[c].push_back(static_cast<std::uint32_t>(*idx));
     }
+  }
+  if (!spec.size_joints.empty()) {
+    std::array<std::uint32_t, 2> at{};
+    bool found = true;
+    for (std::size_t k = 0; k < 2; ++k) {
+      const std::string& j = spec.size_joints[k];
+      const std::optional<std::size_t> idx = s.find_joint(j);
+      if (idx) {
+        at[k] = static_cast<std::uint32_t>(*idx);
+        continue;
+      }
+      found = false;
+      const std::string near = detail::near_joint_name(s, j);
+      note("no joint '" + j + "' for the size" + (near.empty() ? "" : " (the skeleton has '" + near + "')"));
+    }
+    if (found) size_joints_ = at;
   }
   if (!missing.empty()) {
     throw skeleton_error("skeleton '" + s.name() + "' does not fit layout '" + spec.name + "': " + missing);

@@ -46,6 +46,30 @@ inline double skeleton_size(const Skeleton& s, std::size_t root) {
   return reach > 0.0 ? reach : 1.0;
 }
 
+inline double skeleton_chain_length(const Skeleton& s, std::size_t a, std::size_t b) {
+  for (const std::size_t j : {a, b}) {
+    if (j >= s.joint_count()) {
+      throw shape_error("skeleton_chain_length: joint " + std::to_string(j) + " of a skeleton of " +
+                        std::to_string(s.joint_count()) + " joints");
+    }
+  }
+  const std::vector<JointTransform> t = forward_kinematics(s, rest_frame(s));
+  // Walk up from the deeper of the two (parents come before children, so the larger index is
+  // never an ancestor of the smaller) until they meet.
+  double length = 0.0;
+  while (a != b) {
+    std::size_t& up = a > b ? a : b;
+    const std::int32_t parent = s.joint(up).parent;
+    if (parent < 0) {  // two trees: a skeleton reader never makes one, but a hand-built skeleton might
+      throw shape_error("skeleton_chain_length: joints " + std::to_string(a) + " and " + std::to_string(b) +
+                        " have no common ancestor");
+    }
+    length += norm(t[up].position - t[static_cast<std::size_t>(parent)].position);
+    up = static_cast<std::size_t>(parent);
+  }
+  return length;
+}
+
 inline std::vector<std::span<float>> FeatureSet::add_row() {
   std::vector<std::span<float>> out(sizes_.size());
   for (std::size_t c = 0; c < sizes_.size(); ++c) {
@@ -116,7 +140,15 @@ inline FeatureExtractor::FeatureExtractor(const LayoutSpec& layout, const Featur
   // The root the features are relative to: the joint of the layout's first translation DOF
   // (the CMU root; Hips below a dummy root such as Bandai-Namco's joint_Root), else joint 0.
   root_ = static_cast<std::uint32_t>(bound_.root_joint());
-  size_ = skeleton_size(skeleton, root_);
+  if (const auto& ends = bound_.size_joints()) {
+    size_ = skeleton_chain_length(skeleton, (*ends)[0], (*ends)[1]);
+    if (!(size_ > 0.0) || !std::isfinite(size_)) {
+      throw error("features: layout '" + layout.name + "' measures the size from '" + layout.size_joints[0] + "' to '" +
+                  layout.size_joints[1] + "', a bone chain of length 0 in skeleton '" + skeleton.name() + "'");
+    }
+  } else {
+    size_ = skeleton_size(skeleton, root_);
+  }
 }
 
 inline std::vector<std::size_t> FeatureExtractor::input_sizes() const {

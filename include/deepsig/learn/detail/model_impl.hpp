@@ -68,6 +68,13 @@ inline void Model::set_training_kernel_set(std::string name) {
   training_kernel_set_ = std::move(name);
 }
 
+inline void Model::set_size_joints(std::vector<std::string> joints) {
+  LayoutSpec lay = layout_;
+  lay.size_joints = std::move(joints);
+  lay.validate();
+  layout_ = std::move(lay);
+}
+
 inline void Model::set_denoiser(SignatureDenoiser d) {
   if (!d.empty() && (d.channels() != channels() || d.bits_per_channel() != bits_per_channel())) {
     throw shape_error("model: a denoiser for " + std::to_string(d.channels()) + " channels of " +
@@ -250,7 +257,7 @@ inline constexpr std::uint32_t kMaxModelSections = 16;
 inline constexpr std::uint32_t kMaxDenoiserHidden = 1u << 16;
 
 inline bool model_has_sections(const Model& m) noexcept {
-  return !m.training_kernel_set().empty() || m.has_denoiser();
+  return !m.training_kernel_set().empty() || m.has_denoiser() || !m.layout().size_joints.empty();
 }
 
 inline void write_section(BinaryWriter& w, std::string_view tag, const std::string& payload) {
@@ -335,11 +342,18 @@ inline std::string detail::serialize_model_impl(const Model& m, std::size_t& enc
   encoder_end = w.bytes().size();
   if (sections) {
     const bool kset = !m.training_kernel_set().empty();
-    w.put_u32((kset ? 1u : 0u) + (m.has_denoiser() ? 1u : 0u));
+    const std::vector<std::string>& size_joints = m.layout().size_joints;
+    w.put_u32((kset ? 1u : 0u) + (size_joints.empty() ? 0u : 1u) + (m.has_denoiser() ? 1u : 0u));
     if (kset) {
       BinaryWriter p;
       p.put_string(m.training_kernel_set());
       detail::write_section(w, "KSET", p.take());
+    }
+    if (!size_joints.empty()) {
+      BinaryWriter p;
+      p.put_u32(static_cast<std::uint32_t>(size_joints.size()));
+      for (const std::string& j : size_joints) p.put_string(j);
+      detail::write_section(w, "SIZE", p.take());
     }
     if (m.has_denoiser()) detail::write_section(w, "TRBM", detail::denoiser_payload(m.denoiser()));
   }
@@ -394,7 +408,7 @@ inline void read_model_sections(BinaryReader& r, Model& m) {
   if (count > kMaxModelSections) {
     r.fail(at, std::to_string(count) + " sections (at most " + std::to_string(kMaxModelSections) + ")");
   }
-  bool seen_kset = false, seen_trbm = false;
+  bool seen_kset = false, seen_size = false, seen_trbm = false;
   for (std::uint32_t i = 0; i < count; ++i) {
     at = r.position();
     const std::string tag(r.bytes(4, "section tag"));
@@ -407,10 +421,22 @@ inline void read_model_sections(BinaryReader& r, Model& m) {
     if (tag == "KSET" && !seen_kset) {
       seen_kset = true;
       m.set_training_kernel_set(std::string(r.string(255, "kernel set")));
+    } else if (tag == "SIZE" && !seen_size) {
+      seen_size = true;
+      const std::size_t count_at = r.position();
+      const std::uint32_t joints = r.u32("size joint count");
+      if (joints != 2) r.fail(count_at, "the size section names " + std::to_string(joints) + " joints, not 2");
+      std::vector<std::string> names;
+      for (std::uint32_t k = 0; k < joints; ++k) names.emplace_back(r.string(kMaxModelName, "size joint"));
+      try {
+        m.set_size_joints(std::move(names));
+      } catch (const error& e) {
+        r.fail(count_at, std::string("invalid size joints: ") + e.what());
+      }
     } else if (tag == "TRBM" && !seen_trbm) {
       seen_trbm = true;
       m.set_denoiser(read_denoiser(r, m, end));
-    } else if (tag == "KSET" || tag == "TRBM") {
+    } else if (tag == "KSET" || tag == "SIZE" || tag == "TRBM") {
       r.fail(at, "section '" + tag + "' appears twice");
     } else {
       std::string shown;
