@@ -269,6 +269,10 @@ TEST(LayoutFile, BindsToABvhSkeleton) {
   EXPECT_EQ(clip.skeleton.joint((*b.size_joints())[0]).name, "Hand_L");
   EXPECT_EQ(clip.skeleton.joint((*b.size_joints())[1]).name, "Spine");
   EXPECT_FALSE(bound.size_joints().has_value());
+  sized.size_joints = {"Hand_L_end", "Spine_end"};  // end sites too, as for channel joints
+  const BoundLayout tips(sized, clip.skeleton, false);
+  ASSERT_TRUE(tips.size_joints().has_value());
+  EXPECT_EQ(clip.skeleton.joint((*tips.size_joints())[0]).name, "Hand_L_end");
 }
 
 }  // namespace

@@ -246,18 +246,20 @@ std::string resealed(std::string bytes) {
   return bytes;
 }
 
+// Loading `bytes` fails with a format_error whose message contains `needle`.
+void expect_error(const std::string& bytes, const std::string& needle) {
+  try {
+    (void)deepsig::parse_model_bytes(bytes, "m.dsm");
+    ADD_FAILURE() << "accepted; expected " << needle;
+  } catch (const deepsig::format_error& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
 TEST(ModelVersion4, BadSectionsAreFormatErrors) {
   const deepsig::Model m = golden_with_denoiser();
   const std::string good = deepsig::serialize_model(m);
   const std::size_t sections = good.find("KSET") - 4;  // the section count
-  auto expect_error = [&](const std::string& bytes, const std::string& needle) {
-    try {
-      (void)deepsig::parse_model_bytes(bytes, "m.dsm");
-      ADD_FAILURE() << "accepted; expected " << needle;
-    } catch (const deepsig::format_error& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
-  };
   std::string b = good;
   b[sections] = 17;
   expect_error(resealed(b), "17 sections");
@@ -311,14 +313,6 @@ TEST(ModelVersion4, SizeJointsRoundTripInTheirSection) {
   const std::string v4 = deepsig::serialize_model(v2);
   EXPECT_EQ(v4[8], 4);
   EXPECT_EQ(deepsig::parse_model_bytes(v4).layout().size_joints, v2.layout().size_joints);
-  auto expect_error = [&](const std::string& b, const std::string& needle) {
-    try {
-      (void)deepsig::parse_model_bytes(b, "m.dsm");
-      ADD_FAILURE() << "accepted; expected " << needle;
-    } catch (const deepsig::format_error& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
-  };
   const std::size_t count = bytes.find("SIZE") + 12;  // after the tag and the u64 size
   std::string b = bytes;
   b[count] = 3;

@@ -274,14 +274,17 @@ inline std::string format_layout(const LayoutSpec& spec) {
   spec.validate();
   lf::check_name("the layout name", spec.name);
   std::string out = "# deepsig layout file (docs/layout.md)\nlayout " + spec.name + "\n";
-  if (!spec.size_joints.empty()) {
-    out += "size";
-    for (const std::string& j : spec.size_joints) {
-      lf::check_name("size joint", j);
-      out += " " + j;
+  // `keyword name name ...` on one line, each name checked; nothing when there are none.
+  auto names_line = [&](std::string_view keyword, const std::vector<std::string>& names, std::string_view what) {
+    if (names.empty()) return;
+    out += keyword;
+    for (const std::string& n : names) {
+      lf::check_name(what, n);
+      out += " " + n;
     }
     out += "\n";
-  }
+  };
+  names_line("size", spec.size_joints, "size joint");
   for (const ChannelSpecRt& ch : spec.channels) {
     lf::check_name("channel name", ch.name);
     out += "channel " + ch.name + "\n";
@@ -329,14 +332,7 @@ inline std::string format_layout(const LayoutSpec& spec) {
       }
       out += "\n";
     }
-    if (!ch.joints.empty()) {
-      out += "  joints";
-      for (const std::string& j : ch.joints) {
-        lf::check_name("joint name", j);
-        out += " " + j;
-      }
-      out += "\n";
-    }
+    names_line("  joints", ch.joints, "joint name");
   }
   return out;
 }

@@ -92,7 +92,8 @@ template <SkeletonLayout L>
 class BoundLayout {
  public:
   /// Finds every channel DOF (and, with `need_joints`, every channel joint) of `spec` in `s` by
-  /// name. Throws skeleton_error listing every missing bone, DOF or joint, e.g.
+  /// name, and the two size_joints if the layout names them (joints may be end sites). Throws
+  /// skeleton_error listing every missing bone, DOF or joint, e.g.
   ///   skeleton 'VICON' does not fit layout 'cmu62': no bone 'lhumerus', no DOF 'rz' on bone 'lwrist'
   /// Also throws deepsig::error if `spec` is invalid (LayoutSpec::validate).
   BoundLayout(const LayoutSpec& spec, const Skeleton& s, bool need_joints);
@@ -275,6 +276,14 @@ inline BoundLayout::BoundLayout(const LayoutSpec& spec, const Skeleton& s, bool 
     if (!missing.empty()) missing += ", ";
     missing += what;
   };
+  // Joints of positions features and of the size may also be end sites (a BVH `End Site`
+  // below Hand_L is the joint "Hand_L_end": the hand's tip), which find_joint leaves out.
+  auto find_any_joint = [&](const std::string& j) {
+    std::optional<std::size_t> idx = s.find_joint(j);
+    for (std::size_t i = 0; i < s.joint_count() && !idx; ++i)
+      if (s.joint(i).end_site && s.joint(i).name == j) idx = i;
+    return idx;
+  };
   dofs_.resize(spec.channels.size());
   joints_.resize(spec.channels.size());
   for (std::size_t c = 0; c < spec.channels.size(); ++c) {
@@ -306,11 +315,7 @@ inline BoundLayout::BoundLayout(const LayoutSpec& spec, const Skeleton& s, bool 
                            "', so it cannot give positions features");
     }
     for (const std::string& j : ch.joints) {
-      // Joints of positions features may also be end sites (a BVH `End Site` below Hand_L is
-      // the joint "Hand_L_end": the hand's tip), which find_joint leaves out.
-      std::optional<std::size_t> idx = s.find_joint(j);
-      for (std::size_t i = 0; i < s.joint_count() && !idx; ++i)
-        if (s.joint(i).end_site && s.joint(i).name == j) idx = i;
+      const std::optional<std::size_t> idx = find_any_joint(j);
       if (!idx) {
         if (std::find(missing_joints.begin(), missing_joints.end(), j) == missing_joints.end()) {
           missing_joints.push_back(j);
@@ -326,7 +331,7 @@ inline BoundLayout::BoundLayout(const LayoutSpec& spec, const Skeleton& s, bool 
     bool found = true;
     for (std::size_t k = 0; k < 2; ++k) {
       const std::string& j = spec.size_joints[k];
-      const std::optional<std::size_t> idx = s.find_joint(j);
+      const std::optional<std::size_t> idx = find_any_joint(j);
       if (idx) {
         at[k] = static_cast<std::uint32_t>(*idx);
         continue;
