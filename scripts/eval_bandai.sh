@@ -107,27 +107,25 @@ for w in 2 3 5 8; do
   done
 done
 # The same six-channel CMU model on the other labelled sets, against the five-channel one.
+# hdm05 / exercises MODEL [ARGS...]: eval retrieval of MODEL on HDM05 / the CMU exercises.
+hdm05() {
+  "$deepsig" eval retrieval --model "$1" --labels "$DEEPSIG_DATA/hdm05/labels.tsv" --fit "$DEEPSIG_DATA/cmu/amc" \
+    --segments windows:120:30 "${@:2}"
+}
+exercises() {
+  "$deepsig" eval retrieval --model "$1" --labels "$DEEPSIG_DATA/cmu/labels/mocap6/segments.tsv" \
+    --asf "$DEEPSIG_DATA/cmu/asf/14.asf" --fit "$DEEPSIG_DATA/cmu/amc" --segments windows:120:30 "${@:2}"
+}
+deep_p_at_7() { grep -o '"name": "deep", "p_at_1": [0-9.]*, "p_at_7": [0-9.]*' | sed 's/.*"p_at_7": //'; }
 echo "== HDM05 (protocol 1): five channels, then the path channel"
-"$deepsig" eval retrieval --model "$out/cmu_pos.dsm" --labels "$DEEPSIG_DATA/hdm05/labels.tsv" \
-  --fit "$DEEPSIG_DATA/cmu/amc" --segments windows:120:30 --per-label
-"$deepsig" eval retrieval --model "$out/cmu_path.dsm" --labels "$DEEPSIG_DATA/hdm05/labels.tsv" \
-  --fit "$DEEPSIG_DATA/cmu/amc" --segments windows:120:30 --per-label
+for model in cmu_pos cmu_path; do hdm05 "$out/$model.dsm" --per-label; done
 echo "== CMU exercises (protocol 1): five channels, then the path channel"
-for model in cmu_pos cmu_path; do
-  "$deepsig" eval retrieval --model "$out/$model.dsm" --labels "$DEEPSIG_DATA/cmu/labels/mocap6/segments.tsv" \
-    --asf "$DEEPSIG_DATA/cmu/asf/14.asf" --fit "$DEEPSIG_DATA/cmu/amc" --segments windows:120:30
-done
+for model in cmu_pos cmu_path; do exercises "$out/$model.dsm"; done
 # The path weight chosen without the Bandai labels: the six-channel CMU model's deep P@7 on
 # HDM05 and the CMU exercises for each weight (docs/evaluation.md: both pick 1, or near it).
 for w in 0.5 1 2 3 5 8; do
-  printf '== held-out path weight %s: HDM05 ' "$w"
-  "$deepsig" eval retrieval --model "$out/cmu_path.dsm" --labels "$DEEPSIG_DATA/hdm05/labels.tsv" --fit "$DEEPSIG_DATA/cmu/amc" \
-    --segments windows:120:30 --weights "1,1,1,1,1,$w" --json 2>/dev/null | grep -o '"name": "deep", "p_at_1": [0-9.]*, "p_at_7": [0-9.]*' \
-    | sed 's/.*"p_at_7": //' | tr '\n' ' '
-  printf 'CMU exercises '
-  "$deepsig" eval retrieval --model "$out/cmu_path.dsm" --labels "$DEEPSIG_DATA/cmu/labels/mocap6/segments.tsv" \
-    --asf "$DEEPSIG_DATA/cmu/asf/14.asf" --fit "$DEEPSIG_DATA/cmu/amc" --segments windows:120:30 --weights "1,1,1,1,1,$w" \
-    --json 2>/dev/null | grep -o '"name": "deep", "p_at_1": [0-9.]*, "p_at_7": [0-9.]*' | sed 's/.*"p_at_7": //'
+  echo "== held-out path weight $w: HDM05 $(hdm05 "$out/cmu_path.dsm" --weights "1,1,1,1,1,$w" --json 2>/dev/null | deep_p_at_7)" \
+    "CMU exercises $(exercises "$out/cmu_path.dsm" --weights "1,1,1,1,1,$w" --json 2>/dev/null | deep_p_at_7)"
 done
 # Cross-rig with the path channel: every Bandai run and walk clip against CMU windows of 0.8 s.
 skipped_ok "$deepsig" index --model "$out/cmu_path.dsm" "$DEEPSIG_DATA/cmu/amc" --segments windows:96:24 -o "$out/cmu_path_w96.dsdb"

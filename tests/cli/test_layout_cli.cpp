@@ -50,8 +50,15 @@ TEST(LayoutCli, StarterLayoutTrainsIndexesAndQueries) {
             std::string::npos)
       << text;
   EXPECT_NE(text.find("channel right_leg\n  rotations RightUpLeg RightLeg\n"), std::string::npos) << text;
-  // A T-pose stands upright: its height is the size, no size line.
+  // A T-pose stands upright: its height is the size, no size line. So for the 3ds Max BVH rig
+  // and a CMU ASF skeleton.
   EXPECT_EQ(text.find("\nsize "), std::string::npos) << text;
+  for (const char* upright : {"cmu/bvh/131_01.bvh", "cmu/asf/16.asf"}) {
+    const CliResult u = run_cli("layout " + sample(upright), dir);
+    ASSERT_EQ(u.status, 0) << upright << "\n" << u.err;
+    EXPECT_NE(u.out.find("\nchannel left_arm\n"), std::string::npos) << u.out;
+    EXPECT_EQ(u.out.find("\nsize "), std::string::npos) << upright << "\n" << u.out;
+  }
   const std::string model = quoted(dir / "rig.dsm"), db = quoted(dir / "rig.dsdb");
   // 131_01.bvh is another rig (3ds Max names): train on 01_01.bvh only.
   r = run_cli("train " + sample("cmu/bvh/01_01.bvh") + " --layout " + rig + " --epochs 10 --finetune 2 -o " + model, dir);

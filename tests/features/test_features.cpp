@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -224,6 +225,45 @@ TEST(Features, SkeletonSizeIgnoresWhereTheRootStarts) {
   }
   EXPECT_EQ(checked, 86u);
   EXPECT_EQ(far, 22u);  // the clips that joint 0's reach used to measure at 473 cm
+}
+
+// The table of docs/features.md ("A rest pose that does not stand upright"): on every upright
+// ASF skeleton of the corpus (CMU's 21 subjects, HDM05's 5 actors) the rest pose's bone chain
+// from the head to the left foot is 0.95-0.99 of its height, so the chain measures a lying rig
+// the way the height measures these. The ranges printed are the table's.
+TEST(Features, HeadToFootChainIsNearlyTheUprightHeight) {
+  const char* data = std::getenv("DEEPSIG_DATA");
+  if (data == nullptr) GTEST_SKIP() << "DEEPSIG_DATA not set; skipping the corpus skeleton sizes";
+  struct Range {
+    const char* dir;
+    std::size_t files;
+    double height_lo, height_hi, chain_lo, chain_hi, ratio_lo, ratio_hi;
+  };
+  for (const Range& want : {Range{"cmu/asf", 21, 26.25, 28.90, 25.57, 28.18, 0.953, 0.995},
+                            Range{"hdm05/asf", 5, 28.18, 31.15, 26.73, 29.93, 0.949, 0.968}}) {
+    const fs::path dir = fs::path(data) / want.dir;
+    if (!fs::is_directory(dir)) GTEST_SKIP() << dir << " not found";
+    std::size_t files = 0;
+    double h_lo = 1e9, h_hi = 0, c_lo = 1e9, c_hi = 0, r_lo = 1e9, r_hi = 0;
+    for (const auto& entry : fs::directory_iterator(dir)) {
+      if (entry.path().extension() != ".asf") continue;
+      const Skeleton sk = read_asf(entry.path());
+      const double h = skeleton_size(sk);
+      const double c = skeleton_chain_length(sk, *sk.find_joint("head"), *sk.find_joint("lfoot"));
+      h_lo = std::min(h_lo, h), h_hi = std::max(h_hi, h), c_lo = std::min(c_lo, c), c_hi = std::max(c_hi, c);
+      r_lo = std::min(r_lo, c / h), r_hi = std::max(r_hi, c / h);
+      ++files;
+    }
+    std::printf("%s: %zu skeletons, height %.2f-%.2f, chain head-lfoot %.2f-%.2f, chain / height %.3f-%.3f\n", want.dir,
+                files, h_lo, h_hi, c_lo, c_hi, r_lo, r_hi);
+    EXPECT_EQ(files, want.files) << want.dir;
+    EXPECT_NEAR(h_lo, want.height_lo, 0.005) << want.dir;
+    EXPECT_NEAR(h_hi, want.height_hi, 0.005) << want.dir;
+    EXPECT_NEAR(c_lo, want.chain_lo, 0.005) << want.dir;
+    EXPECT_NEAR(c_hi, want.chain_hi, 0.005) << want.dir;
+    EXPECT_NEAR(r_lo, want.ratio_lo, 0.0005) << want.dir;
+    EXPECT_NEAR(r_hi, want.ratio_hi, 0.0005) << want.dir;
+  }
 }
 
 TEST(Features, MovingAndTurningTheClipChangesNothing) {
