@@ -5,7 +5,9 @@
 # clip one segment) for a model trained on the Bandai clips and for the CMU positions model read
 # through the Bandai layout, and the two cross-rig queries against the CMU corpus; then the same
 # with the root's path as a sixth channel (`deepsig layout --path-channel`, and for CMU
-# examples/layouts/cmu62_path.layout), also on HDM05 and the CMU exercises.
+# examples/layouts/cmu62_path.layout), also on HDM05 and the CMU exercises; last, each model
+# with seeds 1-6 and a few other training and matching choices (docs/evaluation.md, "How far the
+# seed moves these numbers").
 # The Bandai clips are non-commercial (CC BY-NC 4.0): they are read from $DEEPSIG_DATA, never copied.
 # usage: scripts/eval_bandai.sh [OUT_DIR]   (needs DEEPSIG_DATA and a built deepsig)
 set -euo pipefail
@@ -131,3 +133,40 @@ done
 skipped_ok "$deepsig" index --model "$out/cmu_path.dsm" "$DEEPSIG_DATA/cmu/amc" --segments windows:96:24 -o "$out/cmu_path_w96.dsdb"
 echo "== cross-rig with the path channel: every Bandai run and walk clip as one query, top 7"
 cross_rig "$out/cmu_path_w96.dsdb" "$out/cmu_path.dsm" "$out/bandai_path.layout"
+
+# ---- How far the numbers move with the seed, and what did not close the gap (session 12) ----
+# p_at_7_pair: "deep DEEP_P@7 deep-match DEEP_MATCH_P@7" from an eval's --json output.
+p_at_7_pair() {
+  grep -o '"name": "deep[a-z-]*", "p_at_1": [0-9.]*, "p_at_7": [0-9.]*' | sed 's/"name": "//; s/", "p_at_1": [0-9.]*, "p_at_7"://' | tr '\n' ' '
+}
+# bandai_eval MODEL LAYOUT [ARGS...]: the 10-content evaluation of MODEL read through LAYOUT.
+bandai_eval() {
+  "$deepsig" eval retrieval --model "$1" --layout "$2" --labels "$out/labels5.tsv" "${match[@]}" "${@:3}" --json 2>/dev/null
+}
+# seeds NAME LAYOUT TRAIN_ARGS...: the model trained with seeds 1-6, each evaluated as above.
+seeds() {
+  local name=$1 layout=$2
+  shift 2
+  for s in 1 2 3 4 5 6; do
+    skipped_ok "$deepsig" train "$@" --seed "$s" -o "$out/seed_$name.dsm" > /dev/null 2>&1
+    echo "== seed $s, $name: $(bandai_eval "$out/seed_$name.dsm" "$layout" | p_at_7_pair)"
+  done
+}
+seeds bandai "$out/bandai.layout" "$bandai/bvh" --layout "$out/bandai.layout" --segments windows:30:8
+seeds cmu_pos "$out/bandai.layout" "$DEEPSIG_DATA/cmu/amc"
+seeds bandai_path "$out/bandai_path.layout" "$bandai/bvh" --layout "$out/bandai_path.layout" --segments windows:30:8
+seeds cmu_path "$out/bandai_path.layout" "$DEEPSIG_DATA/cmu/amc" --layout examples/layouts/cmu62_path.layout
+# Other choices for the six-channel CMU model (seed 1): more training windows (a hop of 10
+# frames instead of 30), HDM05's clips added to the training set, other clip-matching windows.
+skipped_ok "$deepsig" train "$DEEPSIG_DATA/cmu/amc" --layout examples/layouts/cmu62_path.layout --segments windows:120:10 \
+  -o "$out/cmu_path_hop10.dsm" > /dev/null 2>&1
+echo "== cmu_path, training windows every 10 frames: $(bandai_eval "$out/cmu_path_hop10.dsm" "$out/bandai_path.layout" | p_at_7_pair)"
+skipped_ok "$deepsig" train "$DEEPSIG_DATA/cmu/amc" "$DEEPSIG_DATA/hdm05/amc" --layout examples/layouts/cmu62_path.layout \
+  -o "$out/cmu_hdm05_path.dsm" > /dev/null 2>&1
+echo "== cmu_path, trained on CMU and HDM05: $(bandai_eval "$out/cmu_hdm05_path.dsm" "$out/bandai_path.layout" | p_at_7_pair)"
+for w in 0.5s:0.125s 1s:0.125s 1.5s:0.25s 2s:0.25s; do
+  echo "== cmu_path, match windows $w: $(bandai_eval "$out/cmu_path.dsm" "$out/bandai_path.layout" --match-segments "windows:$w" | p_at_7_pair)"
+done
+for cost in subsequence mean-min; do
+  echo "== cmu_path, match cost $cost: $(bandai_eval "$out/cmu_path.dsm" "$out/bandai_path.layout" --match-cost "$cost" | p_at_7_pair)"
+done

@@ -43,8 +43,7 @@ std::string channel_list(const deepsig::Model& m) {
 void info_model(const std::string& file, bool json, bool& first) {
   const deepsig::Model m = deepsig::read_model(file);
   const std::uint32_t fp = deepsig::model_fingerprint(m);
-  // The version serialize_model writes for m, which is the file's: 4 with sections.
-  const std::uint32_t version = deepsig::detail::model_has_sections(m) ? 4u : m.format_version();
+  const std::uint32_t version = deepsig::model_file_version(m);
   const std::vector<std::string>& ends = m.layout().size_joints;
   const std::string size_rule =
       ends.empty() ? std::string("rest-pose height") : "rest-pose bone chain " + ends[0] + " to " + ends[1];

@@ -40,7 +40,7 @@ namespace {
 constexpr const char* kUsage =
     "usage: deepsig train DATA... -o MODEL [--features angles|positions] [--segments SPEC]\n"
     "                     [--epochs N] [--finetune N] [--denoiser-epochs N] [--seed S] [--threads N]\n"
-    "                     [--asf FILE] [--fps N]\n"
+    "                     [--asf FILE] [--fps N] [--kernels baseline|avx2|avx512]\n"
     "       deepsig index --model MODEL DATA... -o DB [--segments SPEC] [--asf FILE] [--fps N]\n"
     "       deepsig query --db DB --model MODEL FILE [--frames A:B] [-k 7] [--channels NAME,...]\n"
     "                     [--weights W,...] [--radius R] [--segments auto|clip] [--json] [--svg PATH]\n"
@@ -78,6 +78,9 @@ constexpr const char* kUsage =
     "for another rig (docs/layout.md); train records it in the model, the other commands check it\n"
     "against the model's channel sizes. `deepsig layout FILE` writes a starter layout, every guess\n"
     "marked, and `info --joints` lists a file's joints, DOFs and rotation orders.\n"
+    "train --kernels SET trains with exactly that kernel set, as DEEPSIG_MAX_ISA=SET does: the\n"
+    "sets round differently, so the same seed gives the same model only with the same set;\n"
+    "`info MODEL` says which set a model was trained with.\n"
     "info also describes model (.dsm) and database (.dsdb) files. convert to .amc also writes\n"
     "OUT.asf (both files or neither); it replaces an OUT.asf holding another skeleton only with\n"
     "--force. convert --onto RIG.bvh puts the motion on that BVH rig (its joints, matched by\n"
@@ -119,7 +122,7 @@ int main(int argc, char** argv) {
     if (command == "train") {
       a = cli::parse_args(argc, argv, 2,
                           {"output", "features", "segments", "epochs", "finetune", "seed", "threads", "asf", "fps",
-                           "denoiser-epochs", "layout"},
+                           "denoiser-epochs", "layout", "kernels"},
                           {});
       return cli::cmd_train(a);
     }

@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <mutex>
 #include <thread>
 
@@ -25,6 +26,27 @@ std::string required(const Args& a, const std::string& name, const std::string& 
 double epoch_cost(const deepsig::Model& m, std::size_t c, std::size_t l) {
   const double v = static_cast<double>(l == 0 ? m.input_size(c) : m.layers()[l - 1]);
   return v * static_cast<double>(m.layers()[l]);
+}
+
+// --kernels SET: train with exactly that kernel set (math/cpu.hpp), as DEEPSIG_MAX_ISA=SET would,
+// so that a model can be trained again, bit for bit, on another machine: the sets round
+// differently and training grows the difference into another model. Refused, before any work,
+// when the CPU cannot run the set or DEEPSIG_MAX_ISA caps it below.
+void use_kernel_set(const std::string& name) {
+  deepsig::KernelSet want{};
+  if (!deepsig::parse_kernel_set(name.c_str(), want)) {
+    throw usage_error("--kernels must be baseline, avx2 or avx512, got '" + name + "'");
+  }
+  if (!deepsig::kernel_set_supported(want)) {
+    throw input_error("--kernels " + name + ": this CPU (or this build) cannot run the " + name + " kernels");
+  }
+  (void)deepsig::set_max_kernel_set(want);
+  const deepsig::KernelSet got = deepsig::active_kernel_set();
+  if (got != want) {
+    const char* env = std::getenv("DEEPSIG_MAX_ISA");
+    throw input_error("--kernels " + name + ": DEEPSIG_MAX_ISA=" + std::string(env ? env : "") + " caps the kernel set at " +
+                      deepsig::kernel_set_name(got) + "; unset it or ask for " + deepsig::kernel_set_name(got));
+  }
 }
 
 }  // namespace
@@ -50,6 +72,7 @@ int cmd_train(const Args& a_in) {
   const unsigned hw = (std::max)(1u, std::thread::hardware_concurrency());
   const auto threads = static_cast<unsigned>(a.count("threads", hw, 1, 1024));
   const double fps = a.number("fps", 120.0, 1e-6, 1e6);
+  if (const auto k = a.value("kernels")) use_kernel_set(*k);
 
   // The CMU layout, or the user's rig from --layout FILE (docs/layout.md); the model records it.
   const deepsig::LayoutSpec layout = a.value("layout") ? deepsig::read_layout_file(*a.value("layout"))

@@ -51,6 +51,52 @@ TEST(RetrievalCli, TrainIndexAndInfo) {
       << j.out;
 }
 
+// train --kernels SET trains with that kernel set and records it: the same bytes as training
+// under DEEPSIG_MAX_ISA=SET, another model with an FMA set; a set the environment caps below, or
+// a name that is no set, is refused before any work.
+TEST(RetrievalCli, TrainKernelsPicksTheKernelSet) {
+  const fs::path dir = tmp_dir("kernels-" + std::to_string(::getpid()));
+  const std::string train = "train " + sample("cmu/amc/16_15.amc") + " --epochs 3 --finetune 1 --denoiser-epochs 2 --seed 3 -o ";
+  const auto trained_with = [&](const std::string& model) {
+    const CliResult info = run_cli("info " + quoted(dir / model), dir);
+    EXPECT_EQ(info.status, 0) << info.err;
+    const std::size_t at = info.out.find("; trained with the ");
+    return at == std::string::npos ? std::string() : info.out.substr(at + 19, info.out.find(' ', at + 19) - at - 19);
+  };
+  CliResult r = run_cli(train + quoted(dir / "base.dsm") + " --kernels baseline", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(trained_with("base.dsm"), "baseline");
+  ASSERT_EQ(::setenv("DEEPSIG_MAX_ISA", "baseline", 1), 0);
+  r = run_cli(train + quoted(dir / "env.dsm"), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(slurp(dir / "env.dsm"), slurp(dir / "base.dsm"));
+  if (deepsig::kernel_set_supported(deepsig::KernelSet::avx2)) {
+    r = run_cli(train + quoted(dir / "capped.dsm") + " --kernels avx2", dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("--kernels avx2: DEEPSIG_MAX_ISA=baseline caps the kernel set at baseline"), std::string::npos)
+        << r.err;
+    EXPECT_FALSE(fs::exists(dir / "capped.dsm"));
+  }
+  ASSERT_EQ(::unsetenv("DEEPSIG_MAX_ISA"), 0);
+  if (deepsig::kernel_set_supported(deepsig::KernelSet::avx2)) {
+    r = run_cli(train + quoted(dir / "avx2.dsm") + " --kernels avx2", dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(trained_with("avx2.dsm"), "avx2");
+    EXPECT_NE(slurp(dir / "avx2.dsm"), slurp(dir / "base.dsm"));
+  }
+  for (const deepsig::KernelSet k : {deepsig::KernelSet::avx2, deepsig::KernelSet::avx512}) {
+    if (deepsig::kernel_set_supported(k)) continue;
+    const std::string name = deepsig::kernel_set_name(k);
+    r = run_cli(train + quoted(dir / "no.dsm") + " --kernels " + name, dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("cannot run the " + name + " kernels"), std::string::npos) << r.err;
+  }
+  r = run_cli(train + quoted(dir / "no.dsm") + " --kernels sse9", dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("--kernels must be baseline, avx2 or avx512, got 'sse9'"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "no.dsm"));
+}
+
 TEST(RetrievalCli, EverySegmentFindsItselfFirst) {
   const Trained& t = trained();
   // Auto segments of a clip in the database: each query's best match is at distance 0, and the

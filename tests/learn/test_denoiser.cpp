@@ -330,6 +330,30 @@ TEST(ModelVersion4, SizeJointsRoundTripInTheirSection) {
   expect_error(resealed(b), "appears twice");
 }
 
+// model_file_version is the version byte serialize_model writes, for each reason a model has.
+TEST(ModelVersion4, FileVersionIsTheVersionSerializeWrites) {
+  const auto written = [](const deepsig::Model& m) { return static_cast<std::uint32_t>(deepsig::serialize_model(m)[8]); };
+  const deepsig::Model v2 = deepsig::read_model(std::string(DEEPSIG_TEST_DATA_DIR) + "/model_v2.dsm");
+  EXPECT_EQ(deepsig::model_file_version(v2), 2u);
+  deepsig::Model v3 = v2;
+  v3.set_format_version(3);
+  EXPECT_EQ(deepsig::model_file_version(v3), 3u);
+  deepsig::Model kernels = v2;
+  kernels.set_training_kernel_set("avx512");
+  deepsig::Model sized = v2;
+  sized.set_size_joints({"Head", "Foot_L"});
+  const deepsig::Model denoised = golden_with_denoiser();
+  // A version-4 file without sections stays version 4.
+  deepsig::Model bare = deepsig::parse_model_bytes(deepsig::serialize_model(kernels));
+  bare.set_training_kernel_set("");
+  const std::array<const deepsig::Model*, 6> all{&v2, &v3, &kernels, &sized, &denoised, &bare};
+  for (const deepsig::Model* m : all) EXPECT_EQ(deepsig::model_file_version(*m), written(*m));
+  EXPECT_EQ(deepsig::model_file_version(kernels), 4u);
+  EXPECT_EQ(deepsig::model_file_version(sized), 4u);
+  EXPECT_EQ(deepsig::model_file_version(denoised), 4u);
+  EXPECT_EQ(deepsig::model_file_version(bare), 4u);
+}
+
 TEST(ModelVersion4, DenoiserMustFitTheSignatures) {
   deepsig::Model m = deepsig::read_model(std::string(DEEPSIG_TEST_DATA_DIR) + "/model_v2.dsm");
   EXPECT_THROW(m.set_denoiser(SignatureDenoiser(3, 4, 8)), deepsig::shape_error);

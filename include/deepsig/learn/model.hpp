@@ -198,9 +198,12 @@ template <SkeletonLayout L>
   return Model(make_layout_spec<L>(), features, std::move(layers));
 }
 
-/// The file bytes of `m`: format version 4 when it has sections (a training kernel set, a
-/// denoiser), otherwise m.format_version() (2 unless loaded from a version-3 file). Allocates the
-/// whole file.
+/// The format version serialize_model and save_model write for `m`: 4 when it has sections (a
+/// training kernel set, a denoiser, size joints) or was loaded from a version-4 file, otherwise
+/// m.format_version() (2 unless loaded from a version-3 file). For a model read from a file,
+/// that file's version.
+[[nodiscard]] std::uint32_t model_file_version(const Model& m) noexcept;
+/// The file bytes of `m`, in model_file_version(m). Allocates the whole file.
 [[nodiscard]] std::string serialize_model(const Model& m);
 /// Parses model bytes of format version 2, 3 or 4. `file` names the source in messages. Throws
 /// format_error for anything but a complete, intact, consistent model; a version-1 file gets a

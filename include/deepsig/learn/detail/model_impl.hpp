@@ -287,6 +287,13 @@ inline std::string denoiser_payload(const SignatureDenoiser& d) {
   return p.take();
 }
 
+}  // namespace detail
+
+inline std::uint32_t model_file_version(const Model& m) noexcept {
+  return detail::model_has_sections(m) ? kModelFormatVersion4 : m.format_version();
+}
+
+namespace detail {
 // The bytes of the file, and where the encoder's part (the fingerprint's range) ends.
 inline std::string serialize_model_impl(const Model& m, std::size_t& encoder_end);
 }  // namespace detail
@@ -298,8 +305,9 @@ inline std::string serialize_model(const Model& m) {
 
 inline std::string detail::serialize_model_impl(const Model& m, std::size_t& encoder_end) {
   BinaryWriter w;
-  const bool sections = detail::model_has_sections(m) || m.format_version() == kModelFormatVersion4;
-  put_file_header(w, kModelMagic, sections ? kModelFormatVersion4 : m.format_version());
+  const std::uint32_t version = model_file_version(m);
+  const bool sections = version == kModelFormatVersion4;
+  put_file_header(w, kModelMagic, version);
   const LayoutSpec& lay = m.layout();
   w.put_string(lay.name);
   w.put_u32(static_cast<std::uint32_t>(lay.channels.size()));
