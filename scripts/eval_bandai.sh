@@ -6,8 +6,8 @@
 # through the Bandai layout, and the two cross-rig queries against the CMU corpus; then the same
 # with the root's path as a sixth channel (`deepsig layout --path-channel`, and for CMU
 # examples/layouts/cmu62_path.layout), also on HDM05 and the CMU exercises; last, each model
-# with seeds 1-6 and a few other training and matching choices (docs/evaluation.md, "How far the
-# seed moves these numbers").
+# with seeds 1-6 and a few other training and matching choices (docs/evaluation.md, "Seeds, what
+# did not close the gap, and cross-rig clip matching").
 # The Bandai clips are non-commercial (CC BY-NC 4.0): they are read from $DEEPSIG_DATA, never copied.
 # usage: scripts/eval_bandai.sh [OUT_DIR]   (needs DEEPSIG_DATA and a built deepsig)
 set -euo pipefail
@@ -65,12 +65,17 @@ done
 # of 0.8 s every 0.2 s (96:24 frames at 120 fps, about the length of a Bandai run stride pair):
 # how many of each clip's top 7 are runs or jogs, and how many walks, by the CMU descriptions.
 skipped_ok "$deepsig" index --model "$out/cmu_pos.dsm" "$DEEPSIG_DATA/cmu/amc" --segments windows:96:24 -o "$out/cmu_w96.dsdb"
-# cross_rig DB MODEL LAYOUT: each run and walk clip as one query, top 7, counted by description.
+# cross_rig DB MODEL LAYOUT [COMMAND ARGS...]: each run and walk clip queried (by default
+# `query --segments clip`: the clip as one query), top 7, counted by description.
 cross_rig() {
+  local db=$1 model=$2 layout=$3
+  shift 3
+  local command=("$@")
+  [ ${#command[@]} -gt 0 ] || command=(query --segments clip)
   for content in run walk; do
     runs=0 walks=0 results=0
     for f in "$bandai"/bvh/dataset-1_"$content"_*.bvh; do
-      got=$("$deepsig" query --db "$1" --model "$2" --layout "$3" "$f" -k 7 --segments clip | describe_each)
+      got=$("$deepsig" "${command[@]}" --db "$db" --model "$model" --layout "$layout" "$f" -k 7 | describe_each)
       r=$(grep -ci -E 'run|jog' <<< "$got" || true); w=$(grep -ci walk <<< "$got" || true)
       echo "$(basename "$f" .bvh): $r runs, $w walks of 7"
       runs=$((runs + r)) walks=$((walks + w)) results=$((results + 7))
@@ -133,6 +138,15 @@ done
 skipped_ok "$deepsig" index --model "$out/cmu_path.dsm" "$DEEPSIG_DATA/cmu/amc" --segments windows:96:24 -o "$out/cmu_path_w96.dsdb"
 echo "== cross-rig with the path channel: every Bandai run and walk clip as one query, top 7"
 cross_rig "$out/cmu_path_w96.dsdb" "$out/cmu_path.dsm" "$out/bandai_path.layout"
+# The same clips cut into windows of 0.8 s every 0.2 s (24:6 frames at 30 fps, the duration of
+# the database's windows), each clip's window sequence matched against every CMU clip
+# (`deepsig match`: subsequence DTW over the window signatures), the 7 best CMU clips counted.
+for layout in bandai bandai_path; do
+  model=cmu_pos db=cmu_w96
+  [ "$layout" = bandai ] || model=cmu_path db=cmu_path_w96
+  echo "== cross-rig by clip matching ($layout layout): every Bandai run and walk clip in 0.8 s windows, top 7 CMU clips"
+  cross_rig "$out/$db.dsdb" "$out/$model.dsm" "$out/$layout.layout" match --segments windows:24:6
+done
 
 # ---- How far the numbers move with the seed, and what did not close the gap (session 12) ----
 # p_at_7_pair: "deep DEEP_P@7 deep-match DEEP_MATCH_P@7" from an eval's --json output.

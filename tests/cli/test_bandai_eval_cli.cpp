@@ -1,14 +1,17 @@
 // The Bandai-Namco evaluation of docs/evaluation.md ("Another studio's rig"), run in CI: the
 // starter layouts (five channels, and the root's path as a sixth), a model trained on the
 // Bandai clips and the CMU positions models read through those layouts, and `eval retrieval`
-// over the contents with at least 5 clips, with and without walk-left/walk-right merged. Every
-// P@7 must be the documented one (to 0.02: the tables are rounded, and a compiler may change
-// the last bits of a trained model), for models trained with the AVX2 or AVX-512 kernels (on a
+// over the contents with at least 5 clips, with and without walk-left/walk-right merged, and
+// the Bandai run and walk clips matched against the CMU corpus (what they find, by the CMU
+// trial descriptions). Every P@7 must be the documented one (to 0.02: the tables are rounded,
+// and a compiler may change the last bits of a trained model), and every count within 3 of
+// it, for models trained with the AVX2 or AVX-512 kernels (on a
 // CPU with neither, the tests skip and say why). Needs DEEPSIG_DATA (the clips are CC BY-NC 4.0
 // and stay in ../shared); skips and says so without it. scripts/eval_bandai.sh runs the same
 // and more.
 #include "cli/cli_fixtures.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -199,6 +202,55 @@ TEST(BandaiEval, TrainedOnCmuTheDocumentedTablesReproduce) {
   // Euclidean standardizes with the model's statistics: the same for both CMU models' inputs.
   EXPECT_NEAR(p_at_7(outs[0], "euclidean"), 0.532, 0.005);
   EXPECT_NEAR(p_at_7(outs[2], "euclidean"), 0.532, 0.005);
+
+  // Cross-rig by clip matching (docs/evaluation.md, "Seeds, what did not close the gap, and
+  // cross-rig clip matching"):
+  // each Bandai run and walk clip in 0.8 s windows, matched against the CMU corpus in 0.8 s
+  // windows through the path-channel layout; of the 7 best CMU clips of each, the runs (of the
+  // run clips) and the walks (of the walk clips) by the CMU trial descriptions: 38 of 49 and 86
+  // of 98.
+  const CliResult ix = run_cli("index --model " + quoted(b.dir / "cmu_path.dsm") + " " + quoted(b.data / "cmu/amc") +
+                                   " --segments windows:96:24 -o " + quoted(b.dir / "cmu_path_w96.dsdb"),
+                               b.dir);
+  ASSERT_EQ(ix.status, 2) << ix.err;  // 13_29-13_31 have no ASF
+  std::map<std::string, std::string> description;
+  {
+    std::ifstream in(b.data / "cmu/cmu-mocap-index-text.txt");
+    std::string line;
+    while (std::getline(in, line)) {
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      const std::size_t tab = line.find('\t');
+      if (tab != std::string::npos) description.emplace(line.substr(0, tab), line.substr(tab + 1));
+    }
+  }
+  auto lower = [](std::string t) {
+    for (char& c : t) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return t;
+  };
+  for (const auto& [content, expected] : {std::pair<std::string, int>{"run", 38}, {"walk", 86}}) {
+    int same = 0, results = 0;
+    std::vector<fs::path> clips;
+    for (const auto& e : fs::directory_iterator(b.data / "bandai/bvh")) {
+      if (e.path().filename().string().rfind("dataset-1_" + content + "_", 0) == 0) clips.push_back(e.path());
+    }
+    for (const fs::path& clip : clips) {
+      const CliResult r = run_cli("match --db " + quoted(b.dir / "cmu_path_w96.dsdb") + " --model " +
+                                      quoted(b.dir / "cmu_path.dsm") + " --layout " + quoted(b.dir / "bandai_path.layout") +
+                                      " " + quoted(clip) + " --segments windows:24:6 -k 7",
+                                  b.dir);
+      ASSERT_EQ(r.status, 0) << clip << "\n" << r.err;
+      for (std::size_t at = r.out.find(".amc "); at != std::string::npos; at = r.out.find(".amc ", at + 1)) {
+        const std::size_t slash = r.out.rfind('/', at);
+        const std::string trial = r.out.substr(slash + 1, at - slash - 1);
+        const std::string what = lower(description[trial]);
+        ++results;
+        const bool run = what.find("run") != std::string::npos || what.find("jog") != std::string::npos;
+        if (content == "run" ? run : what.find("walk") != std::string::npos) ++same;
+      }
+    }
+    EXPECT_EQ(results, 7 * static_cast<int>(clips.size())) << content;
+    EXPECT_NEAR(same, expected, 3) << content << " clips: " << same << " of " << results;
+  }
 }
 
 }  // namespace
