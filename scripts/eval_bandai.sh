@@ -147,6 +147,9 @@ for layout in bandai bandai_path; do
   echo "== cross-rig by clip matching ($layout layout): every Bandai run and walk clip in 0.8 s windows, top 7 CMU clips"
   cross_rig "$out/$db.dsdb" "$out/$model.dsm" "$out/$layout.layout" match --segments windows:24:6
 done
+# The page of docs/images/bandai_run_match_path.png (a headless Chromium screenshot of it).
+"$deepsig" match --db "$out/cmu_path_w96.dsdb" --model "$out/cmu_path.dsm" --layout "$out/bandai_path.layout" \
+  "$bandai/bvh/dataset-1_run_angry_001.bvh" --segments windows:24:6 -k 7 --html "$out/run_angry_001_match.html"
 
 # ---- How far the numbers move with the seed, and what did not close the gap (session 12) ----
 # p_at_7_pair: "deep DEEP_P@7 deep-match DEEP_MATCH_P@7" from an eval's --json output.

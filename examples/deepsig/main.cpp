@@ -6,7 +6,7 @@
 //                 paper's recipe is --features angles --segments auto --finetune 0)
 //   deepsig index --model MODEL DATA... -o DB [--segments SPEC]
 //   deepsig query --db DB --model MODEL FILE [--frames A:B] [-k 7] [--channels a,b] [--weights w,...]
-//                 [--radius R] [--segments auto|clip] [--json]
+//                 [--radius R] [--segments auto|clip|windows:L:H] [--json]
 //   deepsig match --db DB --model MODEL FILE [-k 5] [--channels a,b] [--weights w,...] [--whole [--band N]]
 //                 [--exclude-self] [--segments SPEC] [--json]
 //   deepsig reconstruct --db DB --model MODEL FILE --channel NAME -o OUT [--method denoiser|hamming]
@@ -43,7 +43,7 @@ constexpr const char* kUsage =
     "                     [--asf FILE] [--fps N] [--kernels baseline|avx2|avx512]\n"
     "       deepsig index --model MODEL DATA... -o DB [--segments SPEC] [--asf FILE] [--fps N]\n"
     "       deepsig query --db DB --model MODEL FILE [--frames A:B] [-k 7] [--channels NAME,...]\n"
-    "                     [--weights W,...] [--radius R] [--segments auto|clip] [--json] [--svg PATH]\n"
+    "                     [--weights W,...] [--radius R] [--segments auto|clip|windows:L:H] [--json] [--svg PATH]\n"
     "                     [--html PAGE.html] [--stick PATH.svg]\n"
     "       deepsig match --db DB --model MODEL FILE [-k 5] [--channels NAME,...] [--weights W,...]\n"
     "                     [--whole [--band N]] [--exclude-self] [--segments auto|clip|windows:L:H] [--json]\n"
