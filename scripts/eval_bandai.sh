@@ -32,6 +32,15 @@ skipped_ok "$deepsig" train "$DEEPSIG_DATA/cmu/amc" -o "$out/cmu_pos.dsm"
 # Clip matching (the deep-match row) over 1 s windows every 0.25 s, the duration of the CMU
 # model's training windows, instead of the automatic segments (0.2-1.3 s on these clips).
 match=(--match-segments windows:1s:0.25s)
+# bandai_eval MODEL LAYOUT LABELS [ARGS...]: eval retrieval of MODEL read through LAYOUT over
+# $out/LABELS.tsv, as JSON (an ARGS --match-segments overrides $match: the last one counts);
+# p_at_7_pair turns that into "deep P@7 deep-match P@7".
+bandai_eval() {
+  "$deepsig" eval retrieval --model "$1" --layout "$2" --labels "$out/$3.tsv" "${match[@]}" "${@:4}" --json 2>/dev/null
+}
+p_at_7_pair() {
+  grep -o '"name": "deep[a-z-]*", "p_at_1": [0-9.]*, "p_at_7": [0-9.]*' | sed 's/"name": "//; s/", "p_at_1": [0-9.]*, "p_at_7"://' | tr '\n' ' '
+}
 echo "== protocol 1: trained on the Bandai clips"
 "$deepsig" eval retrieval --model "$out/bandai.dsm" --labels "$out/labels5.tsv" "${match[@]}"
 echo "== protocol 2: the CMU positions model through the Bandai layout"
@@ -105,11 +114,8 @@ done
 for w in 2 3 5 8; do
   for labels in labels5 labels5_merged; do
     for model in bandai_path cmu_path; do
-      printf '== path weight %s, %s, %s: ' "$w" "$model" "$labels"
-      "$deepsig" eval retrieval --model "$out/$model.dsm" --layout "$out/bandai_path.layout" --labels "$out/$labels.tsv" \
-        "${match[@]}" --weights "1,1,1,1,1,$w" --json 2>/dev/null | grep -o '"name": "deep[a-z-]*", "p_at_1": [0-9.]*, "p_at_7": [0-9.]*' \
-        | sed 's/"name": //; s/"p_at_1": [0-9.]*, "p_at_7": //' | tr '\n' ' '
-      echo
+      echo "== path weight $w, $model, $labels: $(bandai_eval "$out/$model.dsm" "$out/bandai_path.layout" "$labels" \
+        --weights "1,1,1,1,1,$w" | p_at_7_pair)"
     done
   done
 done
@@ -152,21 +158,13 @@ done
   "$bandai/bvh/dataset-1_run_angry_001.bvh" --segments windows:24:6 -k 7 --html "$out/run_angry_001_match.html"
 
 # ---- How far the numbers move with the seed, and what did not close the gap (session 12) ----
-# p_at_7_pair: "deep DEEP_P@7 deep-match DEEP_MATCH_P@7" from an eval's --json output.
-p_at_7_pair() {
-  grep -o '"name": "deep[a-z-]*", "p_at_1": [0-9.]*, "p_at_7": [0-9.]*' | sed 's/"name": "//; s/", "p_at_1": [0-9.]*, "p_at_7"://' | tr '\n' ' '
-}
-# bandai_eval MODEL LAYOUT [ARGS...]: the 10-content evaluation of MODEL read through LAYOUT.
-bandai_eval() {
-  "$deepsig" eval retrieval --model "$1" --layout "$2" --labels "$out/labels5.tsv" "${match[@]}" "${@:3}" --json 2>/dev/null
-}
 # seeds NAME LAYOUT TRAIN_ARGS...: the model trained with seeds 1-6, each evaluated as above.
 seeds() {
   local name=$1 layout=$2
   shift 2
   for s in 1 2 3 4 5 6; do
     skipped_ok "$deepsig" train "$@" --seed "$s" -o "$out/seed_$name.dsm" > /dev/null 2>&1
-    echo "== seed $s, $name: $(bandai_eval "$out/seed_$name.dsm" "$layout" | p_at_7_pair)"
+    echo "== seed $s, $name: $(bandai_eval "$out/seed_$name.dsm" "$layout" labels5 | p_at_7_pair)"
   done
 }
 seeds bandai "$out/bandai.layout" "$bandai/bvh" --layout "$out/bandai.layout" --segments windows:30:8
@@ -177,13 +175,13 @@ seeds cmu_path "$out/bandai_path.layout" "$DEEPSIG_DATA/cmu/amc" --layout exampl
 # frames instead of 30), HDM05's clips added to the training set, other clip-matching windows.
 skipped_ok "$deepsig" train "$DEEPSIG_DATA/cmu/amc" --layout examples/layouts/cmu62_path.layout --segments windows:120:10 \
   -o "$out/cmu_path_hop10.dsm" > /dev/null 2>&1
-echo "== cmu_path, training windows every 10 frames: $(bandai_eval "$out/cmu_path_hop10.dsm" "$out/bandai_path.layout" | p_at_7_pair)"
+echo "== cmu_path, training windows every 10 frames: $(bandai_eval "$out/cmu_path_hop10.dsm" "$out/bandai_path.layout" labels5 | p_at_7_pair)"
 skipped_ok "$deepsig" train "$DEEPSIG_DATA/cmu/amc" "$DEEPSIG_DATA/hdm05/amc" --layout examples/layouts/cmu62_path.layout \
   -o "$out/cmu_hdm05_path.dsm" > /dev/null 2>&1
-echo "== cmu_path, trained on CMU and HDM05: $(bandai_eval "$out/cmu_hdm05_path.dsm" "$out/bandai_path.layout" | p_at_7_pair)"
+echo "== cmu_path, trained on CMU and HDM05: $(bandai_eval "$out/cmu_hdm05_path.dsm" "$out/bandai_path.layout" labels5 | p_at_7_pair)"
 for w in 0.5s:0.125s 1s:0.125s 1.5s:0.25s 2s:0.25s; do
-  echo "== cmu_path, match windows $w: $(bandai_eval "$out/cmu_path.dsm" "$out/bandai_path.layout" --match-segments "windows:$w" | p_at_7_pair)"
+  echo "== cmu_path, match windows $w: $(bandai_eval "$out/cmu_path.dsm" "$out/bandai_path.layout" labels5 --match-segments "windows:$w" | p_at_7_pair)"
 done
 for cost in subsequence mean-min; do
-  echo "== cmu_path, match cost $cost: $(bandai_eval "$out/cmu_path.dsm" "$out/bandai_path.layout" --match-cost "$cost" | p_at_7_pair)"
+  echo "== cmu_path, match cost $cost: $(bandai_eval "$out/cmu_path.dsm" "$out/bandai_path.layout" labels5 --match-cost "$cost" | p_at_7_pair)"
 done

@@ -5,10 +5,9 @@
 // the Bandai run and walk clips matched against the CMU corpus (what they find, by the CMU
 // trial descriptions). Every P@7 must be the documented one (to 0.02: the tables are rounded,
 // and a compiler may change the last bits of a trained model), and every count within 3 of
-// it, for models trained with the AVX2 or AVX-512 kernels (on a
-// CPU with neither, the tests skip and say why). Needs DEEPSIG_DATA (the clips are CC BY-NC 4.0
-// and stay in ../shared); skips and says so without it. scripts/eval_bandai.sh runs the same
-// and more.
+// it, for models trained with the AVX2 or AVX-512 kernels (on a CPU with neither, the tests
+// skip and say why). Needs DEEPSIG_DATA (the clips are CC BY-NC 4.0 and stay in ../shared);
+// skips and says so without it. scripts/eval_bandai.sh runs the same and more.
 #include "cli/cli_fixtures.hpp"
 
 #include <cctype>

@@ -233,7 +233,7 @@ TEST(Features, SkeletonSizeIgnoresWhereTheRootStarts) {
 // the way the height measures these. The ranges printed are the table's.
 TEST(Features, HeadToFootChainIsNearlyTheUprightHeight) {
   const char* data = std::getenv("DEEPSIG_DATA");
-  if (data == nullptr) GTEST_SKIP() << "DEEPSIG_DATA not set; skipping the corpus skeleton sizes";
+  if (data == nullptr || *data == '\0') GTEST_SKIP() << "DEEPSIG_DATA not set; skipping the corpus skeleton sizes";
   struct Range {
     const char* dir;
     std::size_t files;
