@@ -132,6 +132,10 @@ exercises() {
 deep_p_at_7() { grep -o '"name": "deep", "p_at_1": [0-9.]*, "p_at_7": [0-9.]*' | sed 's/.*"p_at_7": //'; }
 echo "== HDM05 (protocol 1): five channels, then the path channel"
 for model in cmu_pos cmu_path; do hdm05 "$out/$model.dsm" --per-label; done
+# Clip matching on HDM05 over 1 s windows instead of the automatic segments (docs/evaluation.md,
+# "The codes or the alignment"; deep-match against its baseline euclidean-match).
+echo "== HDM05 (protocol 1), clip matching over 1 s windows: five channels, then the path channel"
+for model in cmu_pos cmu_path; do hdm05 "$out/$model.dsm" --match-segments windows:1s:0.25s; done
 echo "== CMU exercises (protocol 1): five channels, then the path channel"
 for model in cmu_pos cmu_path; do exercises "$out/$model.dsm"; done
 # The path weight chosen without the Bandai labels: the six-channel CMU model's deep P@7 on

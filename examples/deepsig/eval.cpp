@@ -62,8 +62,8 @@ struct EvalSet {
   std::vector<std::size_t> part_first{0};
 };
 
-// How clip matching (the deep-match row of eval retrieval) cuts each evaluated clip into the
-// parts whose signatures it aligns (--match-segments): the clip's automatic segments (the
+// How clip matching (the deep-match and euclidean-match rows of eval retrieval) cuts each
+// evaluated clip into the parts it aligns (--match-segments): the clip's automatic segments (the
 // default), or overlapping windows "windows:LEN:HOP" (SegmentSpec: frames, or seconds with an
 // "s" suffix, windows:1s:0.25s being the same times at any frame rate). Windows cover the whole
 // clip (deepsig::covering_windows): the last one ends at its last frame, and a clip shorter
@@ -271,6 +271,47 @@ std::vector<double> pairwise_matrix(std::size_t n, unsigned threads, Distance&& 
   return out;
 }
 
+// Pairwise distances of clip matching: clips i and j as the sequences of their parts (rows
+// part_first[i] .. of set.parts), compared as MatchCost says with part_distance(x, y) (x, y
+// rows of set.parts) as the cell cost.
+template <class PartDistance>
+std::vector<double> clip_match_matrix(const EvalSet& set, MatchCost match_cost, unsigned threads,
+                                      const PartDistance& part_distance) {
+  const std::size_t n = set.part_first.size() - 1;
+  return pairwise_matrix(n, threads, [&](std::size_t i, std::size_t j) {
+    const std::size_t a0 = set.part_first[i], b0 = set.part_first[j];
+    const std::size_t na = set.part_first[i + 1] - a0, nb = set.part_first[j + 1] - b0;
+    switch (match_cost) {
+      case MatchCost::dtw: break;
+      case MatchCost::subsequence: {
+        // The shorter sequence (q) inside the longer (t).
+        auto inside = [&](std::size_t q0, std::size_t nq, std::size_t t0, std::size_t nt) {
+          const deepsig::SubsequenceMatch mm = deepsig::dtw_subsequence(
+              nq, nt, [&](std::size_t x, std::size_t y) { return part_distance(q0 + x, t0 + y); });
+          return mm.cost / static_cast<double>(nq + mm.end - mm.begin + 1);
+        };
+        if (na < nb) return inside(a0, na, b0, nb);
+        if (nb < na) return inside(b0, nb, a0, na);
+        return (std::min)(inside(a0, na, b0, nb), inside(b0, nb, a0, na));
+      }
+      case MatchCost::mean_min: {
+        auto mean_min = [&](std::size_t p0, std::size_t np, std::size_t q0, std::size_t nq) {
+          double sum = 0.0;
+          for (std::size_t x = 0; x < np; ++x) {
+            double best = std::numeric_limits<double>::infinity();
+            for (std::size_t y = 0; y < nq; ++y) best = (std::min)(best, part_distance(p0 + x, q0 + y));
+            sum += best;
+          }
+          return sum / static_cast<double>(np);
+        };
+        return 0.5 * (mean_min(a0, na, b0, nb) + mean_min(b0, nb, a0, na));
+      }
+    }
+    auto cost = [&](std::size_t x, std::size_t y) { return part_distance(a0 + x, b0 + y); };
+    return deepsig::dtw(na, nb, cost).cost / static_cast<double>(na + nb);
+  });
+}
+
 // Pairwise distances of the DTW baseline: per-frame Euclidean cost on the standardized raw
 // frames, summed along the best path and divided by the two lengths (so long segments are not
 // penalized for their length).
@@ -340,11 +381,7 @@ int eval_retrieval(const Args& a) {
   // --channels and --weights (as for query and match) change the deep codes' distance, eq. 5;
   // the baselines ignore them.
   const deepsig::QueryOptions distance = parse_distance_options(a, model);
-  std::vector<double> weights(model.channels(), 1.0);
-  if (!distance.weights.empty()) weights = distance.weights;
-  for (std::size_t c = 0; c < weights.size(); ++c) {
-    if (((distance.channel_mask >> c) & 1u) == 0) weights[c] = 0.0;
-  }
+  const std::vector<double> weights = deepsig::channel_weights(distance, model.channels());
   timed("deep", [&] {
     std::vector<std::uint32_t> w(n * model.words_per_signature());
     model.encode(views, w);
@@ -352,6 +389,8 @@ int eval_retrieval(const Args& a) {
         n, deepsig::WeightedCodeDistance{w, model.words_per_signature(), bits, weights}, set.labels, set.groups,
         threads);
   });
+  std::vector<deepsig::Standardizer> standardizers;
+  for (std::size_t c = 0; c < model.channels(); ++c) standardizers.push_back(model.standardizer(c));
   if (set.part_first.size() == n + 1) {
     // Clip matching (index/match.hpp): each evaluated clip is the sequence of its parts'
     // signatures (its automatic segments, or windows with --match-segments); two clips compare
@@ -361,39 +400,17 @@ int eval_retrieval(const Args& a) {
       const std::size_t words = model.words_per_signature();
       std::vector<std::uint32_t> w(set.parts.rows() * words);
       model.encode(set.parts.views(), w);
-      const deepsig::WeightedCodeDistance hamming{w, words, bits, weights};
-      const std::vector<double> d = pairwise_matrix(n, threads, [&](std::size_t i, std::size_t j) {
-        const std::size_t a0 = set.part_first[i], b0 = set.part_first[j];
-        const std::size_t na = set.part_first[i + 1] - a0, nb = set.part_first[j + 1] - b0;
-        auto cost = [&](std::size_t x, std::size_t y) { return hamming(a0 + x, b0 + y); };
-        switch (match_cost) {
-          case MatchCost::dtw: break;
-          case MatchCost::subsequence: {
-            // The shorter sequence (q) inside the longer (t).
-            auto inside = [&](std::size_t q0, std::size_t nq, std::size_t t0, std::size_t nt) {
-              const deepsig::SubsequenceMatch mm = deepsig::dtw_subsequence(
-                  nq, nt, [&](std::size_t x, std::size_t y) { return hamming(q0 + x, t0 + y); });
-              return mm.cost / static_cast<double>(nq + mm.end - mm.begin + 1);
-            };
-            if (na < nb) return inside(a0, na, b0, nb);
-            if (nb < na) return inside(b0, nb, a0, na);
-            return (std::min)(inside(a0, na, b0, nb), inside(b0, nb, a0, na));
-          }
-          case MatchCost::mean_min: {
-            auto mean_min = [&](std::size_t p0, std::size_t np, std::size_t q0, std::size_t nq) {
-              double sum = 0.0;
-              for (std::size_t x = 0; x < np; ++x) {
-                double best = std::numeric_limits<double>::infinity();
-                for (std::size_t y = 0; y < nq; ++y) best = (std::min)(best, hamming(p0 + x, q0 + y));
-                sum += best;
-              }
-              return sum / static_cast<double>(np);
-            };
-            return 0.5 * (mean_min(a0, na, b0, nb) + mean_min(b0, nb, a0, na));
-          }
-        }
-        return deepsig::dtw(na, nb, cost).cost / static_cast<double>(na + nb);
-      });
+      const std::vector<double> d =
+          clip_match_matrix(set, match_cost, threads, deepsig::WeightedCodeDistance{w, words, bits, weights});
+      return deepsig::evaluate_leave_one_out(n, std::span<const double>(d), set.labels, set.groups, threads);
+    });
+    // Its baseline: the same parts and the same alignment, with the Euclidean distance between
+    // the parts' standardized feature vectors (as in the euclidean row) instead of the Hamming
+    // distance between their signatures. It tells the codes' share apart from the alignment's.
+    timed("euclidean-match", [&] {
+      const deepsig::Matrix<float> rows = deepsig::concatenate_channels(set.parts.views(), standardizers);
+      const std::vector<double> d =
+          clip_match_matrix(set, match_cost, threads, deepsig::EuclideanDistance{rows.view()});
       return deepsig::evaluate_leave_one_out(n, std::span<const double>(d), set.labels, set.groups, threads);
     });
   }
@@ -412,9 +429,7 @@ int eval_retrieval(const Args& a) {
                                            set.groups, threads);
   });
   timed("euclidean", [&] {
-    std::vector<deepsig::Standardizer> st;
-    for (std::size_t c = 0; c < model.channels(); ++c) st.push_back(model.standardizer(c));
-    const deepsig::Matrix<float> rows = deepsig::concatenate_channels(views, st);
+    const deepsig::Matrix<float> rows = deepsig::concatenate_channels(views, standardizers);
     return deepsig::evaluate_leave_one_out(n, deepsig::EuclideanDistance{rows.view()}, set.labels, set.groups, threads);
   });
   timed("dtw", [&] {
@@ -459,9 +474,11 @@ int eval_retrieval(const Args& a) {
     }
     std::printf("]}\n");
   } else {
-    std::printf("%-10s %6s %6s %6s %8s %9s\n", "method", "P@1", "P@7", "mAP", "queries", "seconds");
+    int name_width = 10;  // the longest method name, at least 10
+    for (const auto& m : methods) name_width = (std::max)(name_width, static_cast<int>(m.name.size()));
+    std::printf("%-*s %6s %6s %6s %8s %9s\n", name_width, "method", "P@1", "P@7", "mAP", "queries", "seconds");
     for (const auto& m : methods) {
-      std::printf("%-10s %6.3f %6.3f %6.3f %8zu %9.2f\n", m.name.c_str(), m.scores.p_at_1, m.scores.p_at_7,
+      std::printf("%-*s %6.3f %6.3f %6.3f %8zu %9.2f\n", name_width, m.name.c_str(), m.scores.p_at_1, m.scores.p_at_7,
                   m.scores.map, m.scores.queries, m.seconds);
     }
     if (a.flag("per-label")) {
@@ -469,13 +486,15 @@ int eval_retrieval(const Args& a) {
       std::size_t width = 5;
       for (const std::string& name : set.label_names) width = (std::max)(width, name.size());
       std::printf("\nP@7 per label\n%-*s %7s", static_cast<int>(width), "label", "queries");
-      for (const auto& m : methods) std::printf(" %10s", m.name.c_str());
+      // A column per method, as wide as its name (at least 10).
+      auto column = [](const MethodScores& m) { return (std::max)(10, static_cast<int>(m.name.size())); };
+      for (const auto& m : methods) std::printf(" %*s", column(m), m.name.c_str());
       std::printf("\n");
       for (std::size_t l = 0; l < methods.front().scores.per_label.size(); ++l) {
         const deepsig::LabelScores& first = methods.front().scores.per_label[l];
         std::printf("%-*s %7zu", static_cast<int>(width), set.label_names[static_cast<std::size_t>(first.label)].c_str(),
                     first.queries);
-        for (const auto& m : methods) std::printf(" %10.3f", m.scores.per_label[l].p_at_7);
+        for (const auto& m : methods) std::printf(" %*.3f", column(m), m.scores.per_label[l].p_at_7);
         std::printf("\n");
       }
     }

@@ -3,7 +3,7 @@
 // Bandai clips and the CMU positions models read through those layouts, and `eval retrieval`
 // over the contents with at least 5 clips, with and without walk-left/walk-right merged, and
 // the Bandai run and walk clips matched against the CMU corpus (what they find, by the CMU
-// trial descriptions). Every P@7 must be the documented one (to 0.02: the tables are rounded,
+// trial descriptions); and the same CMU models on HDM05 with clip matching. Every P@7 must be the documented one (to 0.02: the tables are rounded,
 // and a compiler may change the last bits of a trained model), and every count within 3 of
 // it, for models trained with the AVX2 or AVX-512 kernels (on a CPU with neither, the tests
 // skip and say why). Needs DEEPSIG_DATA (the clips are CC BY-NC 4.0 and stay in ../shared);
@@ -12,6 +12,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -122,6 +123,7 @@ struct Row {
   const char* layout;  // "" for the model's own
   const char* labels;
   double deep, deep_match;
+  double euclidean_match;  // the same clip matching over the windows' standardized features
 };
 
 std::string eval(const Bandai& b, const Row& row) {
@@ -135,7 +137,8 @@ std::string eval(const Bandai& b, const Row& row) {
   return r.out;
 }
 
-// Runs eval retrieval for each row and checks its deep and deep-match P@7; returns the outputs.
+// Runs eval retrieval for each row and checks its deep, deep-match and euclidean-match P@7;
+// returns the outputs.
 template <std::size_t N>
 std::vector<std::string> check_rows(const Bandai& b, const Row (&rows)[N]) {
   std::vector<std::string> outs;
@@ -144,6 +147,8 @@ std::vector<std::string> check_rows(const Bandai& b, const Row (&rows)[N]) {
     const std::string what = std::string(row.model) + " " + row.labels;
     EXPECT_NEAR(p_at_7(outs.back(), "deep"), row.deep, 0.02) << what;
     EXPECT_NEAR(p_at_7(outs.back(), "deep-match"), row.deep_match, 0.02) << what;
+    // No training in it, only the model's standardizers: as exact as the other baselines.
+    EXPECT_NEAR(p_at_7(outs.back(), "euclidean-match"), row.euclidean_match, 0.005) << what;
   }
   return outs;
 }
@@ -157,10 +162,10 @@ TEST(BandaiEval, TrainedOnTheRigTheDocumentedTablesReproduce) {
   ASSERT_TRUE(b.ok) << "setting up the Bandai evaluation failed (see above)";
   if (baseline_kernels(b, "bandai.dsm")) GTEST_SKIP() << "this CPU trains with the baseline kernels; the tables are for AVX2/AVX-512";
   const Row rows[] = {
-      {"bandai.dsm", "", "labels5.tsv", 0.405, 0.408},
-      {"bandai.dsm", "", "merged.tsv", 0.536, 0.573},
-      {"bandai_path.dsm", "", "labels5.tsv", 0.400, 0.416},
-      {"bandai_path.dsm", "", "merged.tsv", 0.533, 0.579},
+      {"bandai.dsm", "", "labels5.tsv", 0.405, 0.408, 0.384},
+      {"bandai.dsm", "", "merged.tsv", 0.536, 0.573, 0.547},
+      {"bandai_path.dsm", "", "labels5.tsv", 0.400, 0.416, 0.384},
+      {"bandai_path.dsm", "", "merged.tsv", 0.533, 0.579, 0.547},
   };
   const std::vector<std::string> outs = check_rows(b, rows);
   // The baselines do not depend on the model, but for Euclidean, which standardizes with the
@@ -192,10 +197,10 @@ TEST(BandaiEval, TrainedOnCmuTheDocumentedTablesReproduce) {
   ASSERT_TRUE(b.ok) << "setting up the Bandai evaluation failed (see above)";
   if (baseline_kernels(b, "cmu.dsm")) GTEST_SKIP() << "this CPU trains with the baseline kernels; the tables are for AVX2/AVX-512";
   const Row rows[] = {
-      {"cmu.dsm", "bandai.layout", "labels5.tsv", 0.433, 0.429},
-      {"cmu.dsm", "bandai.layout", "merged.tsv", 0.596, 0.579},
-      {"cmu_path.dsm", "bandai_path.layout", "labels5.tsv", 0.461, 0.469},
-      {"cmu_path.dsm", "bandai_path.layout", "merged.tsv", 0.607, 0.612},
+      {"cmu.dsm", "bandai.layout", "labels5.tsv", 0.433, 0.429, 0.430},
+      {"cmu.dsm", "bandai.layout", "merged.tsv", 0.596, 0.579, 0.594},
+      {"cmu_path.dsm", "bandai_path.layout", "labels5.tsv", 0.461, 0.469, 0.430},
+      {"cmu_path.dsm", "bandai_path.layout", "merged.tsv", 0.607, 0.612, 0.594},
   };
   const std::vector<std::string> outs = check_rows(b, rows);
   // Euclidean standardizes with the model's statistics: the same for both CMU models' inputs.
@@ -249,6 +254,36 @@ TEST(BandaiEval, TrainedOnCmuTheDocumentedTablesReproduce) {
     }
     EXPECT_EQ(results, 7 * static_cast<int>(clips.size())) << content;
     EXPECT_NEAR(same, expected, 3) << content << " clips: " << same << " of " << results;
+  }
+
+  // The same two models on HDM05, each clip one segment (docs/evaluation.md, "The codes or the
+  // alignment"): clip matching over the automatic segments and over 1 s windows, against its
+  // baseline over the same parts. Without --fit: only SimHash and PCA signs use it.
+  const fs::path hdm05 = b.data / "hdm05/labels.tsv";
+  if (!fs::exists(hdm05)) {
+    std::printf("no hdm05/labels.tsv under DEEPSIG_DATA: the HDM05 rows are not checked\n");
+    return;
+  }
+  struct Hdm05Row {
+    const char* model;
+    const char* match_segments;
+    double deep, deep_match, euclidean_match;
+  };
+  for (const Hdm05Row& row : {Hdm05Row{"cmu.dsm", "auto", 0.838, 0.762, 0.708},
+                              Hdm05Row{"cmu.dsm", "windows:1s:0.25s", 0.838, 0.888, 0.855},
+                              Hdm05Row{"cmu_path.dsm", "auto", 0.854, 0.764, 0.708},
+                              Hdm05Row{"cmu_path.dsm", "windows:1s:0.25s", 0.854, 0.897, 0.855}}) {
+    const std::string what = std::string(row.model) + " " + row.match_segments;
+    const CliResult r = run_cli("eval retrieval --model " + quoted(b.dir / row.model) + " --labels " + quoted(hdm05) +
+                                    " --match-segments " + row.match_segments + " --json",
+                                b.dir);
+    ASSERT_EQ(r.status, 0) << what << "\n" << r.err;
+    EXPECT_NE(r.err.find("eval: 110 segments of 110 clips"), std::string::npos) << r.err;
+    EXPECT_NEAR(p_at_7(r.out, "deep"), row.deep, 0.02) << what;
+    EXPECT_NEAR(p_at_7(r.out, "deep-match"), row.deep_match, 0.02) << what;
+    EXPECT_NEAR(p_at_7(r.out, "euclidean-match"), row.euclidean_match, 0.005) << what;
+    EXPECT_NEAR(p_at_7(r.out, "euclidean"), 0.842, 0.005) << what;
+    EXPECT_NEAR(p_at_7(r.out, "dtw"), 0.901, 0.005) << what;
   }
 }
 

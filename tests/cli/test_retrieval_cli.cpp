@@ -213,7 +213,7 @@ TEST(RetrievalCli, EvalRetrievalReportsEveryMethod) {
   const CliResult r = run_cli("eval retrieval --model " + t.model + " --labels " + quoted(t.dir / "labels.tsv") + " --json",
                               t.dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  for (const char* name : {"deep", "deep-match", "simhash", "pcasign", "euclidean", "dtw", "random"}) {
+  for (const char* name : {"deep", "deep-match", "euclidean-match", "simhash", "pcasign", "euclidean", "dtw", "random"}) {
     const std::size_t at = r.out.find(std::string("{\"name\": \"") + name + "\", \"p_at_1\": ");
     ASSERT_NE(at, std::string::npos) << name << "\n" << r.out;
     const double p1 = number_after(r.out, "\"p_at_1\": ", at);
@@ -265,7 +265,7 @@ TEST(RetrievalCli, EvalRetrievalWeightsChannelsAndPerLabelScores) {
     EXPECT_GT(std::abs(scores(plain.out, method).map - all_tied_ap), 1e-3) << method;
   }
   // The baselines do not change.
-  for (const char* method : {"simhash", "euclidean", "dtw"}) {
+  for (const char* method : {"euclidean-match", "simhash", "euclidean", "dtw"}) {
     EXPECT_EQ(scores(zero.out, method).map, scores(plain.out, method).map) << method;
   }
   // A mask of one channel is the weights 1 there and 0 elsewhere; weights of 1 change nothing.
@@ -294,9 +294,13 @@ TEST(RetrievalCli, EvalRetrievalWeightsChannelsAndPerLabelScores) {
                                      " --per-label",
                                  dir);
   ASSERT_EQ(text.status, 0) << text.err;
-  EXPECT_NE(text.out.find("\nP@7 per label\nlabel queries       deep deep-match    simhash"), std::string::npos)
+  // A column as wide as its method's name, at least 10.
+  EXPECT_NE(text.out.find("\nP@7 per label\nlabel queries       deep deep-match euclidean-match    simhash"),
+            std::string::npos)
       << text.out;
-  EXPECT_NE(text.out.find("\nwalk        2      0.143      0.143"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("\nwalk        2      0.143      0.143           0.143      0.143"), std::string::npos)
+      << text.out;
+  EXPECT_NE(text.out.find("\neuclidean-match "), std::string::npos) << text.out;
   // Errors: a weight per channel, known channel names, and only for eval retrieval.
   const CliResult few = run_cli(base + " --weights 1,2", dir);
   EXPECT_EQ(few.status, 2) << few.err;
@@ -309,8 +313,9 @@ TEST(RetrievalCli, EvalRetrievalWeightsChannelsAndPerLabelScores) {
       << elsewhere.err;
 }
 
-// Clip matching compares clips by DTW over their automatic segments' signatures: a clip listed
-// twice is its own twin's nearest neighbour at distance 0.
+// Clip matching compares clips by DTW over their automatic segments' signatures (deep-match), or
+// over their standardized features (euclidean-match): a clip listed twice is its own twin's
+// nearest neighbour at distance 0.
 TEST(RetrievalCli, EvalRetrievalClipMatchingFindsTheTwin) {
   const Trained& t = trained();
   {
@@ -324,10 +329,12 @@ TEST(RetrievalCli, EvalRetrievalClipMatchingFindsTheTwin) {
   const CliResult r = run_cli("eval retrieval --model " + t.model + " --labels " + quoted(t.dir / "twins.tsv") + " --json",
                               t.dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  const std::size_t at = r.out.find("{\"name\": \"deep-match\", \"p_at_1\": ");
-  ASSERT_NE(at, std::string::npos) << r.out;
-  EXPECT_EQ(number_after(r.out, "\"p_at_1\": ", at), 1.0) << r.out;
-  EXPECT_EQ(number_after(r.out, "\"queries\": ", at), 6.0) << r.out;
+  for (const char* method : {"deep-match", "euclidean-match"}) {
+    const std::size_t at = r.out.find(std::string("{\"name\": \"") + method + "\", \"p_at_1\": ");
+    ASSERT_NE(at, std::string::npos) << method << "\n" << r.out;
+    EXPECT_EQ(number_after(r.out, "\"p_at_1\": ", at), 1.0) << method << "\n" << r.out;
+    EXPECT_EQ(number_after(r.out, "\"queries\": ", at), 6.0) << method << "\n" << r.out;
+  }
 }
 
 // --match-segments windows:LEN:HOP cuts each clip into overlapping windows for clip matching,
@@ -358,9 +365,11 @@ TEST(RetrievalCli, EvalRetrievalClipMatchingOverWindows) {
     const CliResult r = run_cli(base + " " + c.args, t.dir);
     ASSERT_EQ(r.status, 0) << c.args << "\n" << r.err;
     EXPECT_EQ(number_after(r.out, "\"match_parts\": "), c.parts) << c.args << "\n" << r.out;
-    const std::size_t at = r.out.find("{\"name\": \"deep-match\", \"p_at_1\": ");
-    ASSERT_NE(at, std::string::npos) << r.out;
-    EXPECT_EQ(number_after(r.out, "\"p_at_1\": ", at), 1.0) << c.args << "\n" << r.out;
+    for (const char* method : {"deep-match", "euclidean-match"}) {
+      const std::size_t at = r.out.find(std::string("{\"name\": \"") + method + "\", \"p_at_1\": ");
+      ASSERT_NE(at, std::string::npos) << method << "\n" << r.out;
+      EXPECT_EQ(number_after(r.out, "\"p_at_1\": ", at), 1.0) << method << " " << c.args << "\n" << r.out;
+    }
   }
   // Without the option: the automatic segments, as before.
   const CliResult a = run_cli(base, t.dir);
@@ -386,7 +395,9 @@ TEST(RetrievalCli, EvalRetrievalClipMatchingOverWindows) {
 //   query P: dtw and mean-min rank E (0) before L: P@1 0, AP 1/2; subsequence ties E and L
 //            at 0: P@1 1/2, AP 3/4 (ties count in expectation, eval/metrics.hpp);
 //   query L: P and E tie under every cost: P@1 1/2, AP 3/4;   E has no relevant item: skipped.
-// So deep-match is P@1 0.25, mAP 0.625 for dtw and mean-min, and 0.5, 0.75 for subsequence.
+// So deep-match is P@1 0.25, mAP 0.625 for dtw and mean-min, and 0.5, 0.75 for subsequence;
+// euclidean-match (the same alignment over the parts' features, also exactly 0 between equal
+// parts) is the same.
 TEST(RetrievalCli, EvalRetrievalMatchCostChangesTheRanking) {
   const Trained& t = trained();
   const fs::path dir = t.dir / "match_cost";
@@ -418,11 +429,14 @@ TEST(RetrievalCli, EvalRetrievalMatchCostChangesTheRanking) {
     ASSERT_EQ(r.status, 0) << c.cost << "\n" << r.err;
     EXPECT_NE(r.out.find(std::string("\"match_cost\": \"") + c.cost + "\", \"match_parts\": 18, "), std::string::npos)
         << r.out;  // 3 + 12 (11 windows and the tail) + 3
-    const std::size_t at = r.out.find("{\"name\": \"deep-match\", \"p_at_1\": ");
-    ASSERT_NE(at, std::string::npos) << r.out;
-    EXPECT_EQ(number_after(r.out, "\"queries\": ", at), 2.0) << c.cost << "\n" << r.out;
-    EXPECT_NEAR(number_after(r.out, "\"p_at_1\": ", at), c.p_at_1, 1e-6) << c.cost << "\n" << r.out;
-    EXPECT_NEAR(number_after(r.out, "\"map\": ", at), c.map, 1e-6) << c.cost << "\n" << r.out;
+    for (const char* method : {"deep-match", "euclidean-match"}) {
+      const std::size_t at = r.out.find(std::string("{\"name\": \"") + method + "\", \"p_at_1\": ");
+      ASSERT_NE(at, std::string::npos) << method << "\n" << r.out;
+      const std::string what = std::string(method) + " " + c.cost;
+      EXPECT_EQ(number_after(r.out, "\"queries\": ", at), 2.0) << what << "\n" << r.out;
+      EXPECT_NEAR(number_after(r.out, "\"p_at_1\": ", at), c.p_at_1, 1e-6) << what << "\n" << r.out;
+      EXPECT_NEAR(number_after(r.out, "\"map\": ", at), c.map, 1e-6) << what << "\n" << r.out;
+    }
   }
   const CliResult bad = run_cli(base + "foo", dir);
   EXPECT_EQ(bad.status, 1) << bad.err;

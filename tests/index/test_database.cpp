@@ -133,6 +133,25 @@ void check_queries(std::uint64_t seed) {
   }
 }
 
+// channel_weights: what eq. 5 weighs each channel by, with the mask applied.
+TEST(QueryOptions, ChannelWeightsApplyTheMaskToTheWeights) {
+  QueryOptions q;
+  EXPECT_EQ(deepsig::channel_weights(q, 3), (std::vector<double>{1.0, 1.0, 1.0}));  // plain Hamming
+  q.channel_mask = 0b101;
+  EXPECT_EQ(deepsig::channel_weights(q, 3), (std::vector<double>{1.0, 0.0, 1.0}));
+  q.weights = {2.0, 3.0, 0.5};
+  EXPECT_EQ(deepsig::channel_weights(q, 3), (std::vector<double>{2.0, 0.0, 0.5}));
+  q.channel_mask = ~std::uint64_t{0};
+  EXPECT_EQ(deepsig::channel_weights(q, 3), (std::vector<double>{2.0, 3.0, 0.5}));
+  // The 64th channel is the mask's top bit.
+  QueryOptions top;
+  top.channel_mask = std::uint64_t{1} << 63;
+  const std::vector<double> w = deepsig::channel_weights(top, 64);
+  ASSERT_EQ(w.size(), 64u);
+  EXPECT_EQ(w[63], 1.0);
+  EXPECT_EQ(std::count(w.begin(), w.end(), 0.0), 63);
+}
+
 TEST(MotionDatabase, QueriesMatchReferencePaperShape) { check_queries<5, 32>(11); }          // 5 words, aligned
 TEST(MotionDatabase, QueriesMatchReferenceFewBits) { check_queries<3, 3>(12); }             // 1 word, heavy ties
 TEST(MotionDatabase, QueriesMatchReferenceStraddling) { check_queries<7, 10>(13); }         // 3 words, unaligned

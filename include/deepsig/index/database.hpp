@@ -157,6 +157,16 @@ struct QueryOptions {
   std::vector<double> weights;
 };
 
+/// The weight eq. 5 gives each of the first `channels` channels (at most 64) under `opts`:
+/// weights[c], or 1 when `weights` is empty, for a channel in the mask, and 0 for one outside
+/// it. Does not validate the weights (the searches do).
+[[nodiscard]] inline std::vector<double> channel_weights(const QueryOptions& opts, std::size_t channels) {
+  std::vector<double> out(channels, 0.0);
+  for (std::size_t c = 0; c < channels && c < 64; ++c)
+    if ((opts.channel_mask >> c) & 1u) out[c] = opts.weights.empty() ? 1.0 : opts.weights[c];
+  return out;
+}
+
 /// Filled by knn_batch for callers that want to know how the work was spread.
 struct BatchStats {
   /// Number of distinct threads that answered at least one query.

@@ -110,9 +110,7 @@ inline std::vector<ClipMatch> match_clips(const MotionDatabase& db, std::span<co
     for (const double x : dist.weights)
       if (!std::isfinite(x) || x < 0.0) throw database_error("match_clips: weights must be finite and non-negative");
   }
-  std::vector<double> weight(channels, 0.0);
-  for (std::size_t c = 0; c < channels && c < 64; ++c)
-    if ((dist.channel_mask >> c) & 1u) weight[c] = dist.weights.empty() ? 1.0 : dist.weights[c];
+  const std::vector<double> weight = channel_weights(dist, channels);
 
   const std::size_t n = query.size() / w;
   const std::vector<std::uint64_t> qcodes = detail::match_codes_of_query(db, query);
