@@ -150,6 +150,12 @@ TEST(QueryOptions, ChannelWeightsApplyTheMaskToTheWeights) {
   ASSERT_EQ(w.size(), 64u);
   EXPECT_EQ(w[63], 1.0);
   EXPECT_EQ(std::count(w.begin(), w.end(), 0.0), 63);
+  // Weights of another count, and more channels than a mask holds, are errors, not reads past
+  // the end or shifts past 63.
+  QueryOptions two;
+  two.weights = {1.0, 2.0};
+  EXPECT_THROW((void)deepsig::channel_weights(two, 3), deepsig::database_error);
+  EXPECT_THROW((void)deepsig::channel_weights(QueryOptions{}, 65), deepsig::database_error);
 }
 
 TEST(MotionDatabase, QueriesMatchReferencePaperShape) { check_queries<5, 32>(11); }          // 5 words, aligned

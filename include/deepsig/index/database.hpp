@@ -159,10 +159,15 @@ struct QueryOptions {
 
 /// The weight eq. 5 gives each of the first `channels` channels (at most 64) under `opts`:
 /// weights[c], or 1 when `weights` is empty, for a channel in the mask, and 0 for one outside
-/// it. Does not validate the weights (the searches do).
+/// it. Throws database_error when `weights` is neither empty nor one per channel, or for more
+/// than 64 channels; the weights' values are the searches' to check.
 [[nodiscard]] inline std::vector<double> channel_weights(const QueryOptions& opts, std::size_t channels) {
+  if (channels > 64) throw database_error("channel_weights: " + std::to_string(channels) + " channels (at most 64)");
+  if (!opts.weights.empty() && opts.weights.size() != channels)
+    throw database_error("channel_weights: " + std::to_string(opts.weights.size()) + " weights for " +
+                         std::to_string(channels) + " channels");
   std::vector<double> out(channels, 0.0);
-  for (std::size_t c = 0; c < channels && c < 64; ++c)
+  for (std::size_t c = 0; c < channels; ++c)
     if ((opts.channel_mask >> c) & 1u) out[c] = opts.weights.empty() ? 1.0 : opts.weights[c];
   return out;
 }
