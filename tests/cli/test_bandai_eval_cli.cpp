@@ -3,11 +3,12 @@
 // Bandai clips and the CMU positions models read through those layouts, and `eval retrieval`
 // over the contents with at least 5 clips, with and without walk-left/walk-right merged, and
 // the Bandai run and walk clips matched against the CMU corpus (what they find, by the CMU
-// trial descriptions); and the same CMU models on HDM05 with clip matching. Every P@7 must be the documented one (to 0.02: the tables are rounded,
-// and a compiler may change the last bits of a trained model), and every count within 3 of
-// it, for models trained with the AVX2 or AVX-512 kernels (on a CPU with neither, the tests
-// skip and say why). Needs DEEPSIG_DATA (the clips are CC BY-NC 4.0 and stay in ../shared);
-// skips and says so without it. scripts/eval_bandai.sh runs the same and more.
+// trial descriptions); and the same CMU models on HDM05 with clip matching. Every P@7 must be
+// the documented one (to 0.02: the tables are rounded, and a compiler may change the last bits
+// of a trained model; baselines without training to 0.005), and every count within 3 of it,
+// for models trained with the AVX2 or AVX-512 kernels (on a CPU with neither, the tests skip
+// and say why). Needs DEEPSIG_DATA (the clips are CC BY-NC 4.0 and stay in ../shared); skips
+// and says so without it. scripts/eval_bandai.sh runs the same and more.
 #include "cli/cli_fixtures.hpp"
 
 #include <cctype>
@@ -126,15 +127,28 @@ struct Row {
   double euclidean_match;  // the same clip matching over the windows' standardized features
 };
 
-std::string eval(const Bandai& b, const Row& row) {
-  const fs::path& dir = b.dir;
-  std::string args = "eval retrieval --model " + quoted(dir / row.model) + " --labels " + quoted(dir / row.labels) +
-                     " --match-segments windows:1s:0.25s --json";
-  if (*row.layout != '\0') args += " --layout " + quoted(dir / row.layout);
+// eval retrieval --json of `model` (in dir) over `labels`, read through `layout` (in dir; ""
+// for the model's own), clip matching over `match_segments`; checks that it evaluated `clips`
+// clips, each one segment, and returns the JSON.
+std::string eval(const fs::path& dir, const std::string& model, const fs::path& labels, const std::string& layout,
+                 const std::string& match_segments, int clips) {
+  std::string args = "eval retrieval --model " + quoted(dir / model) + " --labels " + quoted(labels) +
+                     " --match-segments " + match_segments + " --json";
+  if (!layout.empty()) args += " --layout " + quoted(dir / layout);
   const CliResult r = run_cli(args, dir);
   EXPECT_EQ(r.status, 0) << args << "\n" << r.err;
-  EXPECT_NE(r.err.find("eval: 77 segments of 77 clips"), std::string::npos) << r.err;
+  const std::string n = std::to_string(clips);
+  EXPECT_NE(r.err.find("eval: " + n + " segments of " + n + " clips"), std::string::npos) << r.err;
   return r.out;
+}
+
+// The deep, deep-match and euclidean-match P@7 of an eval's JSON. euclidean-match has no
+// training of its own, only the model's standardizers: as exact as the other baselines.
+void check_p_at_7(const std::string& json, double deep, double deep_match, double euclidean_match,
+                  const std::string& what) {
+  EXPECT_NEAR(p_at_7(json, "deep"), deep, 0.02) << what;
+  EXPECT_NEAR(p_at_7(json, "deep-match"), deep_match, 0.02) << what;
+  EXPECT_NEAR(p_at_7(json, "euclidean-match"), euclidean_match, 0.005) << what;
 }
 
 // Runs eval retrieval for each row and checks its deep, deep-match and euclidean-match P@7;
@@ -143,12 +157,8 @@ template <std::size_t N>
 std::vector<std::string> check_rows(const Bandai& b, const Row (&rows)[N]) {
   std::vector<std::string> outs;
   for (const Row& row : rows) {
-    outs.push_back(eval(b, row));
-    const std::string what = std::string(row.model) + " " + row.labels;
-    EXPECT_NEAR(p_at_7(outs.back(), "deep"), row.deep, 0.02) << what;
-    EXPECT_NEAR(p_at_7(outs.back(), "deep-match"), row.deep_match, 0.02) << what;
-    // No training in it, only the model's standardizers: as exact as the other baselines.
-    EXPECT_NEAR(p_at_7(outs.back(), "euclidean-match"), row.euclidean_match, 0.005) << what;
+    outs.push_back(eval(b.dir, row.model, b.dir / row.labels, row.layout, "windows:1s:0.25s", 77));
+    check_p_at_7(outs.back(), row.deep, row.deep_match, row.euclidean_match, std::string(row.model) + " " + row.labels);
   }
   return outs;
 }
@@ -274,16 +284,10 @@ TEST(BandaiEval, TrainedOnCmuTheDocumentedTablesReproduce) {
                               Hdm05Row{"cmu_path.dsm", "auto", 0.854, 0.764, 0.708},
                               Hdm05Row{"cmu_path.dsm", "windows:1s:0.25s", 0.854, 0.897, 0.855}}) {
     const std::string what = std::string(row.model) + " " + row.match_segments;
-    const CliResult r = run_cli("eval retrieval --model " + quoted(b.dir / row.model) + " --labels " + quoted(hdm05) +
-                                    " --match-segments " + row.match_segments + " --json",
-                                b.dir);
-    ASSERT_EQ(r.status, 0) << what << "\n" << r.err;
-    EXPECT_NE(r.err.find("eval: 110 segments of 110 clips"), std::string::npos) << r.err;
-    EXPECT_NEAR(p_at_7(r.out, "deep"), row.deep, 0.02) << what;
-    EXPECT_NEAR(p_at_7(r.out, "deep-match"), row.deep_match, 0.02) << what;
-    EXPECT_NEAR(p_at_7(r.out, "euclidean-match"), row.euclidean_match, 0.005) << what;
-    EXPECT_NEAR(p_at_7(r.out, "euclidean"), 0.842, 0.005) << what;
-    EXPECT_NEAR(p_at_7(r.out, "dtw"), 0.901, 0.005) << what;
+    const std::string out = eval(b.dir, row.model, hdm05, "", row.match_segments, 110);
+    check_p_at_7(out, row.deep, row.deep_match, row.euclidean_match, what);
+    EXPECT_NEAR(p_at_7(out, "euclidean"), 0.842, 0.005) << what;
+    EXPECT_NEAR(p_at_7(out, "dtw"), 0.901, 0.005) << what;
   }
 }
 
