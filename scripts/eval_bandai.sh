@@ -144,6 +144,22 @@ for w in 0.5 1 2 3 5 8; do
   echo "== held-out path weight $w: HDM05 $(hdm05 "$out/cmu_path.dsm" --weights "1,1,1,1,1,$w" --json 2>/dev/null | deep_p_at_7)" \
     "CMU exercises $(exercises "$out/cmu_path.dsm" --weights "1,1,1,1,1,$w" --json 2>/dev/null | deep_p_at_7)"
 done
+# ---- Channel weights learned from the labels (docs/evaluation.md, "Channel weights learned from
+# the labels") ----
+# --learn-weights adds the *-learned rows: each clip ranked with eq. 5 weights that a coordinate
+# search chose on the OTHER clips' labels (nested leave-one-out), so unlike the path weights
+# above they are held-out scores; the weights chosen on all clips are printed under the table.
+echo "== learned weights, protocol 1 (labels5): five channels, then the path channel"
+for model in bandai bandai_path; do
+  "$deepsig" eval retrieval --model "$out/$model.dsm" --labels "$out/labels5.tsv" "${match[@]}" --learn-weights
+done
+echo "== learned weights, protocol 2 (labels5): five channels, then the path channel"
+"$deepsig" eval retrieval --model "$out/cmu_pos.dsm" --layout "$out/bandai.layout" --labels "$out/labels5.tsv" \
+  "${match[@]}" --learn-weights
+"$deepsig" eval retrieval --model "$out/cmu_path.dsm" --layout "$out/bandai_path.layout" --labels "$out/labels5.tsv" \
+  "${match[@]}" --learn-weights
+echo "== learned weights, HDM05 (protocol 1), clip matching over 1 s windows: five channels, then the path channel"
+for model in cmu_pos cmu_path; do hdm05 "$out/$model.dsm" --match-segments windows:1s:0.25s --learn-weights; done
 # Cross-rig with the path channel: every Bandai run and walk clip against CMU windows of 0.8 s.
 skipped_ok "$deepsig" index --model "$out/cmu_path.dsm" "$DEEPSIG_DATA/cmu/amc" --segments windows:96:24 -o "$out/cmu_path_w96.dsdb"
 echo "== cross-rig with the path channel: every Bandai run and walk clip as one query, top 7"
@@ -162,19 +178,25 @@ done
   "$bandai/bvh/dataset-1_run_angry_001.bvh" --segments windows:24:6 -k 7 --html "$out/run_angry_001_match.html"
 
 # ---- How far the numbers move with the seed, and what did not close the gap (session 12) ----
-# seeds NAME LAYOUT TRAIN_ARGS...: the model trained with seeds 1-6, each evaluated as above.
+# seeds NAME LAYOUT TRAIN_ARGS...: the model trained with seeds 1-6, each evaluated as above
+# (with the arguments in $seed_eval, if any).
+seed_eval=()
 seeds() {
   local name=$1 layout=$2
   shift 2
   for s in 1 2 3 4 5 6; do
     skipped_ok "$deepsig" train "$@" --seed "$s" -o "$out/seed_$name.dsm" > /dev/null 2>&1
-    echo "== seed $s, $name: $(bandai_eval "$out/seed_$name.dsm" "$layout" labels5 | p_at_7_pair)"
+    echo "== seed $s, $name: $(bandai_eval "$out/seed_$name.dsm" "$layout" labels5 "${seed_eval[@]}" | p_at_7_pair)"
   done
 }
 seeds bandai "$out/bandai.layout" "$bandai/bvh" --layout "$out/bandai.layout" --segments windows:30:8
 seeds cmu_pos "$out/bandai.layout" "$DEEPSIG_DATA/cmu/amc"
 seeds bandai_path "$out/bandai_path.layout" "$bandai/bvh" --layout "$out/bandai_path.layout" --segments windows:30:8
+# The six-channel CMU model's seeds also with learned weights (deep, deep-learned, deep-match,
+# deep-match-learned).
+seed_eval=(--learn-weights)
 seeds cmu_path "$out/bandai_path.layout" "$DEEPSIG_DATA/cmu/amc" --layout examples/layouts/cmu62_path.layout
+seed_eval=()
 # Other choices for the six-channel CMU model (seed 1): more training windows (a hop of 10
 # frames instead of 30), HDM05's clips added to the training set, other clip-matching windows.
 skipped_ok "$deepsig" train "$DEEPSIG_DATA/cmu/amc" --layout examples/layouts/cmu62_path.layout --segments windows:120:10 \

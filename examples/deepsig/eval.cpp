@@ -334,6 +334,49 @@ double since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
+// Per channel, the squared Euclidean distances between the rows of its standardized block
+// (rows.cols() split into blocks of widths[c] columns, in order): channels x rows x rows floats.
+// The learned Euclidean rows weight them: d(i, j) = sqrt(sum_c w_c D_c(i, j)).
+struct ChannelSquares {
+  std::size_t rows = 0;
+  std::vector<std::vector<float>> squares;
+  [[nodiscard]] double operator()(std::span<const double> w, std::size_t i, std::size_t j) const {
+    double sum = 0.0;
+    for (std::size_t c = 0; c < squares.size(); ++c) sum += w[c] * squares[c][i * rows + j];
+    return std::sqrt(sum);
+  }
+};
+
+ChannelSquares channel_squares(const deepsig::Matrix<float>& rows, std::span<const std::size_t> widths,
+                               unsigned threads) {
+  ChannelSquares out;
+  out.rows = rows.rows();
+  std::size_t offset = 0;
+  for (const std::size_t f : widths) {
+    const std::vector<double> d = pairwise_matrix(out.rows, threads, [&](std::size_t i, std::size_t j) {
+      const double e = deepsig::euclidean_distance(rows.row(i).subspan(offset, f), rows.row(j).subspan(offset, f));
+      return e * e;
+    });
+    out.squares.emplace_back(d.begin(), d.end());
+    offset += f;
+  }
+  return out;
+}
+
+// Weights as "1,0.5,2" (with separator sep), each in the shortest form that reads back exactly.
+std::string weight_list(const std::vector<double>& w, const char* sep) {
+  std::string out;
+  for (std::size_t c = 0; c < w.size(); ++c) {
+    char buf[32] = {};
+    for (int p = 1; p <= 17; ++p) {
+      std::snprintf(buf, sizeof buf, "%.*g", p, w[c]);
+      if (std::strtod(buf, nullptr) == w[c]) break;
+    }
+    out += (c ? sep : "") + std::string(buf);
+  }
+  return out;
+}
+
 int eval_retrieval(const Args& a) {
   const auto model_path = a.value("model");
   const auto labels = a.value("labels");
@@ -382,13 +425,39 @@ int eval_retrieval(const Args& a) {
   // the baselines ignore them.
   const deepsig::QueryOptions distance = parse_distance_options(a, model);
   const std::vector<double> weights = deepsig::channel_weights(distance, model.channels());
+  const std::size_t words = model.words_per_signature();
+  std::vector<std::uint32_t> codes(n * words);
+  model.encode(views, codes);
   timed("deep", [&] {
-    std::vector<std::uint32_t> w(n * model.words_per_signature());
-    model.encode(views, w);
-    return deepsig::evaluate_leave_one_out(
-        n, deepsig::WeightedCodeDistance{w, model.words_per_signature(), bits, weights}, set.labels, set.groups,
-        threads);
+    return deepsig::evaluate_leave_one_out(n, deepsig::WeightedCodeDistance{codes, words, bits, weights}, set.labels,
+                                           set.groups, threads);
   });
+  // --learn-weights: the same rankings with channel weights learned from the labels, each query
+  // ranked with weights chosen without it (eval/weights.hpp); the weights chosen on the whole set
+  // are printed for use with query and match.
+  const bool learn = a.flag("learn-weights");
+  std::vector<std::pair<std::string, deepsig::LearnedWeights>> learned;
+  auto learned_row = [&](const std::string& name, auto&& matrix_for) {
+    timed(name, [&] {
+      learned.emplace_back(name, deepsig::learn_channel_weights(n, weights, matrix_for, set.labels, set.groups,
+                                                                deepsig::WeightSearch{}, threads));
+      return learned.back().second.nested;
+    });
+  };
+  std::vector<std::size_t> widths;
+  for (const auto& v : views) widths.push_back(v.cols());
+  if (learn) {
+    // Every learned row keeps n x n matrices (and euclidean-match-learned one parts x parts
+    // matrix per channel).
+    constexpr std::size_t kMaxLearned = 6000;
+    if (n > kMaxLearned || set.parts.rows() > kMaxLearned)
+      throw usage_error("--learn-weights keeps a distance matrix per channel: at most " + std::to_string(kMaxLearned) +
+                        " segments and clip-matching parts, got " + std::to_string((std::max)(n, set.parts.rows())));
+    learned_row("deep-learned", [&](std::span<const double> w) {
+      const deepsig::WeightedCodeDistance dist{codes, words, bits, w};
+      return pairwise_matrix(n, threads, [&](std::size_t i, std::size_t j) { return dist(i, j); });
+    });
+  }
   std::vector<deepsig::Standardizer> standardizers;
   for (std::size_t c = 0; c < model.channels(); ++c) standardizers.push_back(model.standardizer(c));
   if (set.part_first.size() == n + 1) {
@@ -396,14 +465,18 @@ int eval_retrieval(const Args& a) {
     // signatures (its automatic segments, or windows with --match-segments); two clips compare
     // by DTW over them with the Hamming distance as the cell cost, divided by the two lengths
     // as the dtw baseline does (or as --match-cost says: MatchCost above).
+    std::vector<std::uint32_t> part_codes(set.parts.rows() * words);
+    model.encode(set.parts.views(), part_codes);
     timed("deep-match", [&] {
-      const std::size_t words = model.words_per_signature();
-      std::vector<std::uint32_t> w(set.parts.rows() * words);
-      model.encode(set.parts.views(), w);
-      const std::vector<double> d =
-          clip_match_matrix(set, match_cost, threads, deepsig::WeightedCodeDistance{w, words, bits, weights});
+      const std::vector<double> d = clip_match_matrix(set, match_cost, threads,
+                                                      deepsig::WeightedCodeDistance{part_codes, words, bits, weights});
       return deepsig::evaluate_leave_one_out(n, std::span<const double>(d), set.labels, set.groups, threads);
     });
+    if (learn) {
+      learned_row("deep-match-learned", [&](std::span<const double> w) {
+        return clip_match_matrix(set, match_cost, threads, deepsig::WeightedCodeDistance{part_codes, words, bits, w});
+      });
+    }
     // Its baseline: the same parts and the same alignment, with the Euclidean distance between
     // the parts' standardized feature vectors (as in the euclidean row) instead of the Hamming
     // distance between their signatures. It tells the codes' share apart from the alignment's.
@@ -413,6 +486,14 @@ int eval_retrieval(const Args& a) {
           clip_match_matrix(set, match_cost, threads, deepsig::EuclideanDistance{rows.view()});
       return deepsig::evaluate_leave_one_out(n, std::span<const double>(d), set.labels, set.groups, threads);
     });
+    if (learn) {
+      const ChannelSquares squares =
+          channel_squares(deepsig::concatenate_channels(set.parts.views(), standardizers), widths, threads);
+      learned_row("euclidean-match-learned", [&](std::span<const double> w) {
+        return clip_match_matrix(set, match_cost, threads,
+                                 [&](std::size_t x, std::size_t y) { return squares(w, x, y); });
+      });
+    }
   }
   timed("simhash", [&] {
     deepsig::SimHashCoder coder;
@@ -432,6 +513,12 @@ int eval_retrieval(const Args& a) {
     const deepsig::Matrix<float> rows = deepsig::concatenate_channels(views, standardizers);
     return deepsig::evaluate_leave_one_out(n, deepsig::EuclideanDistance{rows.view()}, set.labels, set.groups, threads);
   });
+  if (learn) {
+    const ChannelSquares squares = channel_squares(deepsig::concatenate_channels(views, standardizers), widths, threads);
+    learned_row("euclidean-learned", [&](std::span<const double> w) {
+      return pairwise_matrix(n, threads, [&](std::size_t i, std::size_t j) { return squares(w, i, j); });
+    });
+  }
   timed("dtw", [&] {
     const std::vector<double> d = dtw_matrix(set, threads);
     return deepsig::evaluate_leave_one_out(n, std::span<const double>(d), set.labels, set.groups, threads);
@@ -457,6 +544,15 @@ int eval_retrieval(const Args& a) {
     if (matched)
       std::printf("\"match_segments\": %s, \"match_cost\": %s, \"match_parts\": %zu, ",
                   json_string(match_parts.describe()).c_str(), json_string(match_cost_name).c_str(), set.parts.rows());
+    if (learn) {
+      std::printf("\"learned_weights\": {");
+      for (std::size_t i = 0; i < learned.size(); ++i) {
+        std::printf("%s\"%s\": {\"weights\": [%s], \"choices\": %zu, \"matrices\": %zu}", i ? ", " : "",
+                    learned[i].first.c_str(), weight_list(learned[i].second.weights, ", ").c_str(),
+                    learned[i].second.chosen.size(), learned[i].second.matrices);
+      }
+      std::printf("}, ");
+    }
     std::printf("\"methods\": [");
     for (std::size_t i = 0; i < methods.size(); ++i) {
       const auto& m = methods[i];
@@ -481,6 +577,15 @@ int eval_retrieval(const Args& a) {
       std::printf("%-*s %6.3f %6.3f %6.3f %8zu %9.2f\n", name_width, m.name.c_str(), m.scores.p_at_1, m.scores.p_at_7,
                   m.scores.map, m.scores.queries, m.seconds);
     }
+    for (const auto& [name, lw] : learned) {
+      // The weights to pass to query or match (--weights), and how stable the held-out choice was.
+      const auto& [top, top_count] = lw.chosen.front();
+      std::printf("\n%s: weights %s chosen on all %zu queries; the held-out queries chose %zu different weights "
+                  "(%s for %zu of them)",
+                  name.c_str(), weight_list(lw.weights, ",").c_str(), lw.nested.queries, lw.chosen.size(),
+                  weight_list(top, ",").c_str(), top_count);
+    }
+    if (!learned.empty()) std::printf("\n");
     if (a.flag("per-label")) {
       // P@7 of each label (rows) for each method (columns): which contents a method misses.
       std::size_t width = 5;
@@ -850,7 +955,7 @@ int cmd_eval(const Args& a) {
   if (a.positional.empty()) throw usage_error("eval needs 'retrieval', 'correlation', 'match' or 'reconstruction'");
   const std::string what = a.positional[0];
   if (what != "retrieval") {
-    for (const char* only : {"channels", "weights", "match-segments", "match-cost", "per-label"}) {
+    for (const char* only : {"channels", "weights", "match-segments", "match-cost", "per-label", "learn-weights"}) {
       if (a.value(only) || a.flag(only)) throw usage_error(std::string("--").append(only).append(" applies to eval retrieval only"));
     }
   }

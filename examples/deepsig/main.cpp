@@ -50,7 +50,7 @@ constexpr const char* kUsage =
     "                     [--html PAGE.html]\n"
     "       deepsig eval retrieval --model MODEL --labels LABELS.tsv [--fit DATA [--segments SPEC]] [--json]\n"
     "                     [--match-segments auto|windows:LEN:HOP] [--match-cost dtw|subsequence|mean-min]\n"
-    "                     [--channels NAME,...] [--weights W,...] [--per-label]\n"
+    "                     [--channels NAME,...] [--weights W,...] [--per-label] [--learn-weights]\n"
     "       deepsig eval correlation --model MODEL DATA... [--count 2000] [--seed S] [--json] [--svg PATH]\n"
     "       deepsig eval match --model MODEL --labels LABELS.tsv [--min-segments 2 | --query-segments L]\n"
     "                     [--json]\n"
@@ -165,7 +165,7 @@ int main(int argc, char** argv) {
                           {"model", "labels", "fit", "segments", "count", "seed", "threads", "asf", "fps", "min-segments", "svg",
                            "query-segments", "db", "channel", "blend", "band", "limit", "donors", "shortlist", "layout",
                            "match-segments", "match-cost", "channels", "weights"},
-                          {"json", "per-label"});
+                          {"json", "per-label", "learn-weights"});
       return cli::cmd_eval(a);
     }
   } catch (const cli::usage_error& e) {

@@ -63,6 +63,7 @@
 // eval
 #include "deepsig/eval/baselines.hpp"
 #include "deepsig/eval/metrics.hpp"
+#include "deepsig/eval/weights.hpp"
 
 // viz
 #include "deepsig/viz/html.hpp"

@@ -128,12 +128,12 @@ struct Row {
 };
 
 // eval retrieval --json of `model` (in dir) over `labels`, read through `layout` (in dir; ""
-// for the model's own), clip matching over `match_segments`; checks that it evaluated `clips`
-// clips, each one segment, and returns the JSON.
+// for the model's own), clip matching over `match_segments`, with `extra` arguments; checks that
+// it evaluated `clips` clips, each one segment, and returns the JSON.
 std::string eval(const fs::path& dir, const std::string& model, const fs::path& labels, const std::string& layout,
-                 const std::string& match_segments, int clips) {
+                 const std::string& match_segments, int clips, const std::string& extra = "") {
   std::string args = "eval retrieval --model " + quoted(dir / model) + " --labels " + quoted(labels) +
-                     " --match-segments " + match_segments + " --json";
+                     " --match-segments " + match_segments + " --json" + extra;
   if (!layout.empty()) args += " --layout " + quoted(dir / layout);
   const CliResult r = run_cli(args, dir);
   EXPECT_EQ(r.status, 0) << args << "\n" << r.err;
@@ -149,6 +149,17 @@ void check_p_at_7(const std::string& json, double deep, double deep_match, doubl
   EXPECT_NEAR(p_at_7(json, "deep"), deep, 0.02) << what;
   EXPECT_NEAR(p_at_7(json, "deep-match"), deep_match, 0.02) << what;
   EXPECT_NEAR(p_at_7(json, "euclidean-match"), euclidean_match, 0.005) << what;
+}
+
+// The rows --learn-weights adds (docs/evaluation.md, "Channel weights learned from the labels"):
+// each query ranked with channel weights chosen without it. The Euclidean ones depend only on
+// the model's standardizers: as exact as the other baselines.
+void check_learned(const std::string& json, double deep, double deep_match, double euclidean_match, double euclidean,
+                   const std::string& what) {
+  EXPECT_NEAR(p_at_7(json, "deep-learned"), deep, 0.02) << what;
+  EXPECT_NEAR(p_at_7(json, "deep-match-learned"), deep_match, 0.02) << what;
+  EXPECT_NEAR(p_at_7(json, "euclidean-match-learned"), euclidean_match, 0.005) << what;
+  EXPECT_NEAR(p_at_7(json, "euclidean-learned"), euclidean, 0.005) << what;
 }
 
 // Runs eval retrieval for each row and checks its deep, deep-match and euclidean-match P@7;
@@ -197,6 +208,9 @@ TEST(BandaiEval, TrainedOnTheRigTheDocumentedTablesReproduce) {
   EXPECT_NEAR(label_p7(p1, "euclidean", "walk-right"), 0.776, 0.005);
   EXPECT_NEAR(label_p7(p1, "deep-match", "walk-right"), 0.286, 0.03);
   EXPECT_NEAR(label_p7(p1, "deep-match", "bow"), 0.633, 0.03);
+  // Channel weights learned from the labels, through the path-channel layout.
+  check_learned(eval(b.dir, "bandai_path.dsm", b.dir / "labels5.tsv", "", "windows:1s:0.25s", 77, " --learn-weights"),
+                0.551, 0.521, 0.490, 0.545, "bandai_path.dsm --learn-weights");
 }
 
 // Protocol 2: the CMU positions models (five channels, and examples/layouts/cmu62_path.layout)
@@ -216,6 +230,10 @@ TEST(BandaiEval, TrainedOnCmuTheDocumentedTablesReproduce) {
   // Euclidean standardizes with the model's statistics: the same for both CMU models' inputs.
   EXPECT_NEAR(p_at_7(outs[0], "euclidean"), 0.532, 0.005);
   EXPECT_NEAR(p_at_7(outs[2], "euclidean"), 0.532, 0.005);
+  // Channel weights learned from the labels: deep-match passes the issue's 0.50.
+  check_learned(eval(b.dir, "cmu_path.dsm", b.dir / "labels5.tsv", "bandai_path.layout", "windows:1s:0.25s", 77,
+                     " --learn-weights"),
+                0.501, 0.516, 0.523, 0.536, "cmu_path.dsm --learn-weights");
 
   // Cross-rig by clip matching (docs/evaluation.md, "Seeds, what did not close the gap, and
   // cross-rig clip matching"):
@@ -289,6 +307,8 @@ TEST(BandaiEval, TrainedOnCmuTheDocumentedTablesReproduce) {
     EXPECT_NEAR(p_at_7(out, "euclidean"), 0.842, 0.005) << what;
     EXPECT_NEAR(p_at_7(out, "dtw"), 0.901, 0.005) << what;
   }
+  check_learned(eval(b.dir, "cmu_path.dsm", hdm05, "", "windows:1s:0.25s", 110, " --learn-weights"), 0.878, 0.919,
+                0.886, 0.861, "HDM05 cmu_path.dsm --learn-weights");
 }
 
 }  // namespace

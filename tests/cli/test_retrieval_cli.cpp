@@ -313,6 +313,93 @@ TEST(RetrievalCli, EvalRetrievalWeightsChannelsAndPerLabelScores) {
       << elsewhere.err;
 }
 
+// --learn-weights adds rows ranked with channel weights learned from the labels (each query with
+// weights chosen without it, eval/weights.hpp) and prints the weights chosen on the whole set:
+// the fixed rows do not move, the printed weights read back through --weights and score at least
+// what the start weights score on the set they were chosen on (the search only climbs), and a
+// channel mask stays a mask. 19 clips (the sample's 8 CMU and 11 HDM05 clips) in 6 classes, so
+// that P@7, which the search maximizes, depends on the ranking.
+TEST(RetrievalCli, EvalRetrievalLearnsChannelWeights) {
+  const Trained& t = trained();
+  const fs::path dir = t.dir / "learn";
+  fs::create_directories(dir);
+  {
+    std::ofstream labels(dir / "labels.tsv");
+    const fs::path cmu = fs::path(DEEPSIG_SAMPLE_DIR) / "cmu/amc", hdm = fs::path(DEEPSIG_SAMPLE_DIR) / "hdm05/amc";
+    labels << "file\tclass\n";
+    for (const char* c : {"02_01", "16_15"}) labels << (cmu / (std::string(c) + ".amc")).string() << "\twalk\n";
+    for (const char* c : {"02_03", "09_06"}) labels << (cmu / (std::string(c) + ".amc")).string() << "\trun\n";
+    for (const char* c : {"16_05", "02_04"}) labels << (cmu / (std::string(c) + ".amc")).string() << "\tjump\n";
+    for (const char* c : {"14_14", "49_06"}) labels << (cmu / (std::string(c) + ".amc")).string() << "\texercise\n";
+    std::size_t i = 0;
+    for (const auto& e : fs::directory_iterator(hdm)) {
+      if (e.path().extension() != ".amc") continue;
+      const char* classes[] = {"walk", "run", "jump", "exercise", "floor"};
+      labels << e.path().string() << "\t" << classes[i++ % 5] << "\n";
+    }
+  }
+  const std::string base = "eval retrieval --model " + t.model + " --labels " + quoted(dir / "labels.tsv") + " --json";
+  const CliResult plain = run_cli(base, dir);
+  const CliResult learned = run_cli(base + " --learn-weights", dir);
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  ASSERT_EQ(learned.status, 0) << learned.err;
+  auto row = [](const std::string& out, const std::string& method) {
+    const std::size_t at = out.find("{\"name\": \"" + method + "\", \"p_at_1\": ");
+    EXPECT_NE(at, std::string::npos) << method << "\n" << out;
+    return at == std::string::npos ? std::string() : out.substr(at, out.find("\"seconds\"", at) - at);
+  };
+  auto p_at_7 = [&](const std::string& out, const std::string& method) {
+    return number_after(row(out, method), "\"p_at_7\": ");
+  };
+  // The learned weights of a row, as --weights takes them.
+  auto weights = [](const std::string& out, const std::string& method) {
+    const std::string key = "\"" + method + "\": {\"weights\": [";
+    const std::size_t at = out.find(key);
+    EXPECT_NE(at, std::string::npos) << method << "\n" << out;
+    if (at == std::string::npos) return std::string();
+    std::string list = out.substr(at + key.size(), out.find(']', at) - at - key.size());
+    std::erase(list, ' ');
+    return list;
+  };
+  for (const char* method : {"deep", "deep-match", "euclidean-match", "simhash", "euclidean", "dtw"}) {
+    EXPECT_EQ(row(learned.out, method), row(plain.out, method)) << method;
+  }
+  for (const char* method : {"deep-learned", "deep-match-learned", "euclidean-match-learned", "euclidean-learned"}) {
+    EXPECT_NE(row(learned.out, method), "") << method;
+    const std::string w = weights(learned.out, method);
+    EXPECT_EQ(std::count(w.begin(), w.end(), ','), 4) << method << ": " << w;  // a weight per channel
+  }
+  for (const char* fixed : {"deep", "deep-match"}) {
+    const std::string w = weights(learned.out, std::string(fixed) + "-learned");
+    const CliResult again = run_cli(base + " --weights " + w, dir);
+    ASSERT_EQ(again.status, 0) << w << "\n" << again.err;
+    EXPECT_GE(p_at_7(again.out, fixed), p_at_7(plain.out, fixed) - 1e-9) << fixed << " with " << w;
+  }
+  // A mask: the other channels stay 0.
+  const CliResult torso = run_cli(base + " --learn-weights --channels torso", dir);
+  ASSERT_EQ(torso.status, 0) << torso.err;
+  for (const char* method : {"deep-learned", "deep-match-learned", "euclidean-match-learned", "euclidean-learned"}) {
+    const std::string w = weights(torso.out, method);
+    EXPECT_EQ(w.substr(0, 8), "0,0,0,0,") << method << ": " << w;
+    EXPECT_NE(w.substr(8), "0") << method << ": " << w;
+  }
+  // The text output says which weights were chosen, and how often the held-out queries agreed.
+  const CliResult text = run_cli("eval retrieval --model " + t.model + " --labels " + quoted(dir / "labels.tsv") +
+                                     " --learn-weights",
+                                 dir);
+  ASSERT_EQ(text.status, 0) << text.err;
+  for (const char* method : {"deep-learned", "deep-match-learned", "euclidean-match-learned", "euclidean-learned"}) {
+    std::string line = "\n";
+    line.append(method).append(": weights ").append(weights(learned.out, method));
+    line.append(" chosen on all 19 queries; the held-out queries chose ");
+    EXPECT_NE(text.out.find(line), std::string::npos) << method << "\n" << text.out;
+  }
+  const CliResult elsewhere = run_cli("eval correlation --model " + t.model + " " + sample("cmu/amc") + " --learn-weights", dir);
+  EXPECT_EQ(elsewhere.status, 1) << elsewhere.err;
+  EXPECT_NE(elsewhere.err.find("deepsig: error: --learn-weights applies to eval retrieval only"), std::string::npos)
+      << elsewhere.err;
+}
+
 // Clip matching compares clips by DTW over their automatic segments' signatures (deep-match), or
 // over their standardized features (euclidean-match): a clip listed twice is its own twin's
 // nearest neighbour at distance 0.

@@ -25,6 +25,20 @@ inline std::vector<std::size_t> retrieval_cutoffs(std::span<const std::size_t> e
   return ks;
 }
 
+// Throws deepsig::error, naming `who`, unless there is a label per item and groups are empty or
+// one per item.
+inline void check_label_sizes(std::size_t n, std::span<const int> labels, std::span<const int> groups,
+                              const char* who) {
+  if (labels.size() != n) {
+    throw error(std::string(who) + ": " + std::to_string(labels.size()) + " labels for " + std::to_string(n) +
+                " items");
+  }
+  if (!groups.empty() && groups.size() != n) {
+    throw error(std::string(who) + ": " + std::to_string(groups.size()) + " groups for " + std::to_string(n) +
+                " items (pass none or one per item)");
+  }
+}
+
 // Scores one query from (distance, relevant) pairs; `items` is reordered (sorted by distance).
 // precision must have ks.size() elements. Returns the number of relevant candidates. The order
 // inside a tie group is irrelevant: only the group sizes and relevant counts enter the formulas.
@@ -104,14 +118,7 @@ template <DistanceFunction Dist>
 RetrievalScores evaluate_leave_one_out(std::size_t n, const Dist& dist, std::span<const int> labels,
                                        std::span<const int> groups, unsigned threads,
                                        std::span<const std::size_t> extra_ks) {
-  if (labels.size() != n) {
-    throw error("evaluate_leave_one_out: " + std::to_string(labels.size()) + " labels for " + std::to_string(n) +
-                " items");
-  }
-  if (!groups.empty() && groups.size() != n) {
-    throw error("evaluate_leave_one_out: " + std::to_string(groups.size()) + " groups for " + std::to_string(n) +
-                " items (pass none or one per item)");
-  }
+  detail::check_label_sizes(n, labels, groups, "evaluate_leave_one_out");
   const std::vector<std::size_t> ks = detail::retrieval_cutoffs(extra_ks);
   const std::size_t nk = ks.size();
 
