@@ -448,8 +448,8 @@ int eval_retrieval(const Args& a) {
   for (const auto& v : views) widths.push_back(v.cols());
   if (learn) {
     // Every learned row keeps n x n matrices (and euclidean-match-learned one parts x parts
-    // matrix per channel).
-    constexpr std::size_t kMaxLearned = 6000;
+    // matrix of floats per channel: 384 MB for 6 channels at the limit).
+    constexpr std::size_t kMaxLearned = 4000;
     if (n > kMaxLearned || set.parts.rows() > kMaxLearned)
       throw usage_error("--learn-weights keeps a distance matrix per channel: at most " + std::to_string(kMaxLearned) +
                         " segments and clip-matching parts, got " + std::to_string((std::max)(n, set.parts.rows())));
@@ -579,11 +579,12 @@ int eval_retrieval(const Args& a) {
     }
     for (const auto& [name, lw] : learned) {
       // The weights to pass to query or match (--weights), and how stable the held-out choice was.
-      const auto& [top, top_count] = lw.chosen.front();
-      std::printf("\n%s: weights %s chosen on all %zu queries; the held-out queries chose %zu different weights "
-                  "(%s for %zu of them)",
-                  name.c_str(), weight_list(lw.weights, ",").c_str(), lw.nested.queries, lw.chosen.size(),
-                  weight_list(top, ",").c_str(), top_count);
+      std::printf("\n%s: weights %s chosen on all %zu queries", name.c_str(), weight_list(lw.weights, ",").c_str(),
+                  lw.nested.queries);
+      if (!lw.chosen.empty()) {
+        std::printf("; the held-out queries chose %zu different weights (%s for %zu of them)", lw.chosen.size(),
+                    weight_list(lw.chosen.front().first, ",").c_str(), lw.chosen.front().second);
+      }
     }
     if (!learned.empty()) std::printf("\n");
     if (a.flag("per-label")) {

@@ -394,6 +394,13 @@ TEST(RetrievalCli, EvalRetrievalLearnsChannelWeights) {
     line.append(" chosen on all 19 queries; the held-out queries chose ");
     EXPECT_NE(text.out.find(line), std::string::npos) << method << "\n" << text.out;
   }
+  // The matrices it keeps are bounded: 4,739 windows of 0.1 s are too many, said before the search.
+  const CliResult many = run_cli(base + " --learn-weights --match-segments windows:0.1s:0.02s", dir);
+  EXPECT_EQ(many.status, 1) << many.err;
+  EXPECT_NE(many.err.find("--learn-weights keeps a distance matrix per channel: at most 4000 segments and "
+                          "clip-matching parts, got 4739"),
+            std::string::npos)
+      << many.err;
   const CliResult elsewhere = run_cli("eval correlation --model " + t.model + " " + sample("cmu/amc") + " --learn-weights", dir);
   EXPECT_EQ(elsewhere.status, 1) << elsewhere.err;
   EXPECT_NE(elsewhere.err.find("deepsig: error: --learn-weights applies to eval retrieval only"), std::string::npos)
