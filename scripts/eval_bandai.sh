@@ -5,9 +5,10 @@
 # clip one segment) for a model trained on the Bandai clips and for the CMU positions model read
 # through the Bandai layout, and the two cross-rig queries against the CMU corpus; then the same
 # with the root's path as a sixth channel (`deepsig layout --path-channel`, and for CMU
-# examples/layouts/cmu62_path.layout), also on HDM05 and the CMU exercises; last, each model
-# with seeds 1-6 and a few other training and matching choices (docs/evaluation.md, "Seeds, what
-# did not close the gap, and cross-rig clip matching").
+# examples/layouts/cmu62_path.layout), also on HDM05 and the CMU exercises, and with channel
+# weights learned from the labels (nested leave-one-out, `eval retrieval --learn-weights`);
+# last, each model with seeds 1-6 and a few other training and matching choices
+# (docs/evaluation.md, "Seeds, what did not close the gap, and cross-rig clip matching").
 # The Bandai clips are non-commercial (CC BY-NC 4.0): they are read from $DEEPSIG_DATA, never copied.
 # usage: scripts/eval_bandai.sh [OUT_DIR]   (needs DEEPSIG_DATA and a built deepsig)
 set -euo pipefail
