@@ -35,7 +35,8 @@ skipped_ok "$deepsig" train "$DEEPSIG_DATA/cmu/amc" -o "$out/cmu_pos.dsm"
 match=(--match-segments windows:1s:0.25s)
 # bandai_eval MODEL LAYOUT LABELS [ARGS...]: eval retrieval of MODEL read through LAYOUT over
 # $out/LABELS.tsv, as JSON (an ARGS --match-segments overrides $match: the last one counts);
-# p_at_7_pair turns that into "deep P@7 deep-match P@7".
+# p_at_7_pair turns that into "deep P@7 deep-match P@7" (and the -learned rows after each, with
+# --learn-weights).
 bandai_eval() {
   "$deepsig" eval retrieval --model "$1" --layout "$2" --labels "$out/$3.tsv" "${match[@]}" "${@:4}" --json 2>/dev/null
 }

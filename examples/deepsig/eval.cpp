@@ -480,15 +480,14 @@ int eval_retrieval(const Args& a) {
     // Its baseline: the same parts and the same alignment, with the Euclidean distance between
     // the parts' standardized feature vectors (as in the euclidean row) instead of the Hamming
     // distance between their signatures. It tells the codes' share apart from the alignment's.
+    const deepsig::Matrix<float> part_rows = deepsig::concatenate_channels(set.parts.views(), standardizers);
     timed("euclidean-match", [&] {
-      const deepsig::Matrix<float> rows = deepsig::concatenate_channels(set.parts.views(), standardizers);
       const std::vector<double> d =
-          clip_match_matrix(set, match_cost, threads, deepsig::EuclideanDistance{rows.view()});
+          clip_match_matrix(set, match_cost, threads, deepsig::EuclideanDistance{part_rows.view()});
       return deepsig::evaluate_leave_one_out(n, std::span<const double>(d), set.labels, set.groups, threads);
     });
     if (learn) {
-      const ChannelSquares squares =
-          channel_squares(deepsig::concatenate_channels(set.parts.views(), standardizers), widths, threads);
+      const ChannelSquares squares = channel_squares(part_rows, widths, threads);
       learned_row("euclidean-match-learned", [&](std::span<const double> w) {
         return clip_match_matrix(set, match_cost, threads,
                                  [&](std::size_t x, std::size_t y) { return squares(w, x, y); });
@@ -509,12 +508,12 @@ int eval_retrieval(const Args& a) {
     return deepsig::evaluate_leave_one_out(n, deepsig::CodeHammingDistance{w, coder.words_per_code()}, set.labels,
                                            set.groups, threads);
   });
+  const deepsig::Matrix<float> rows = deepsig::concatenate_channels(views, standardizers);
   timed("euclidean", [&] {
-    const deepsig::Matrix<float> rows = deepsig::concatenate_channels(views, standardizers);
     return deepsig::evaluate_leave_one_out(n, deepsig::EuclideanDistance{rows.view()}, set.labels, set.groups, threads);
   });
   if (learn) {
-    const ChannelSquares squares = channel_squares(deepsig::concatenate_channels(views, standardizers), widths, threads);
+    const ChannelSquares squares = channel_squares(rows, widths, threads);
     learned_row("euclidean-learned", [&](std::span<const double> w) {
       return pairwise_matrix(n, threads, [&](std::size_t i, std::size_t j) { return squares(w, i, j); });
     });

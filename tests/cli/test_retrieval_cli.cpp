@@ -315,9 +315,9 @@ TEST(RetrievalCli, EvalRetrievalWeightsChannelsAndPerLabelScores) {
 
 // --learn-weights adds rows ranked with channel weights learned from the labels (each query with
 // weights chosen without it, eval/weights.hpp) and prints the weights chosen on the whole set:
-// the fixed rows do not move, the printed weights read back through --weights and score at least
-// what the start weights score on the set they were chosen on (the search only climbs), and a
-// channel mask stays a mask. 19 clips (the sample's 8 CMU and 11 HDM05 clips) in 6 classes, so
+// the fixed rows do not move, the printed weights read back through --weights and score more
+// than the start weights on the set they were chosen on (the search only climbs), and a channel
+// mask stays a mask. 19 clips (the sample's 8 CMU and 11 HDM05 clips) in 6 classes, so
 // that P@7, which the search maximizes, depends on the ranking.
 TEST(RetrievalCli, EvalRetrievalLearnsChannelWeights) {
   const Trained& t = trained();
@@ -373,7 +373,10 @@ TEST(RetrievalCli, EvalRetrievalLearnsChannelWeights) {
     const std::string w = weights(learned.out, std::string(fixed) + "-learned");
     const CliResult again = run_cli(base + " --weights " + w, dir);
     ASSERT_EQ(again.status, 0) << w << "\n" << again.err;
-    EXPECT_GE(p_at_7(again.out, fixed), p_at_7(plain.out, fixed) - 1e-9) << fixed << " with " << w;
+    // The search moves only to a strictly higher P@7 of the whole set, so weights other than
+    // the start score more there than the start (on this set both searches move).
+    EXPECT_NE(w, "1,1,1,1,1") << fixed;
+    EXPECT_GT(p_at_7(again.out, fixed), p_at_7(plain.out, fixed) + 1e-9) << fixed << " with " << w;
   }
   // A mask: the other channels stay 0.
   const CliResult torso = run_cli(base + " --learn-weights --channels torso", dir);

@@ -17,8 +17,10 @@
 // The distances come from the caller: matrix_for(weights) returns the n x n row-major distance
 // matrix of those weights (for example clip matching with WeightedCodeDistance, or the sum of
 // per-channel Hamming matrices). The search asks for one matrix per distinct weight vector it
-// visits and caches its scores, so the searches of the n held-out queries, which mostly walk
-// the same path, cost a few dozen matrices in all (LearnedWeights::matrices).
+// visits and caches its scores, so the searches of the n held-out queries share the vectors
+// they have in common: 774 matrices for clip matching on the 77 Bandai clips of
+// docs/evaluation.md (LearnedWeights::matrices; `eval retrieval --learn-weights --json` prints
+// it), where each held-out search alone visits up to 1 + 3 x 6 x 5.
 //
 // Scores use the tie-aware P@k of eval/metrics.hpp; the nested scores are evaluate_leave_one_out
 // on the distances of each query's own weights, so they compare directly with a fixed-weight row.

@@ -39,6 +39,15 @@ inline void check_label_sizes(std::size_t n, std::span<const int> labels, std::s
   }
 }
 
+// P@k when the tie group that straddles rank k holds t candidates, r of them relevant, after
+// `before` candidates of which `relevant_before` are relevant (before < k <= before + t): the
+// k - before slots of the group inside the top k hold r / t relevant items each, in expectation.
+inline double straddling_precision(std::size_t before, std::size_t relevant_before, std::size_t t, std::size_t r,
+                                   std::size_t k) {
+  const double inside = static_cast<double>(r) * static_cast<double>(k - before) / static_cast<double>(t);
+  return (static_cast<double>(relevant_before) + inside) / static_cast<double>(k);
+}
+
 // Scores one query from (distance, relevant) pairs; `items` is reordered (sorted by distance).
 // precision must have ks.size() elements. Returns the number of relevant candidates. The order
 // inside a tie group is irrelevant: only the group sizes and relevant counts enter the formulas.
@@ -72,8 +81,7 @@ inline std::size_t score_items(std::vector<std::pair<double, bool>>& items, std:
     for (std::size_t q = 0; q < ks.size(); ++q) {
       const std::size_t k = ks[q];
       if (k > before && k <= before + t) {
-        const double inside = rd * static_cast<double>(k - before) / td;
-        precision[q] = (rb + inside) / static_cast<double>(k);
+        precision[q] = straddling_precision(before, relevant_before, t, r, k);
       }
     }
     if (r > 0) {

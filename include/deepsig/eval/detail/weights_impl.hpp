@@ -12,22 +12,26 @@ DEEPSIG_BEGIN_NAMESPACE
 
 namespace detail {
 
-// Tie-aware P@k (eval/metrics.hpp) of candidates sorted by distance, without candidate `skip`
-// (an index into `sorted`; sorted.size() for none).
-inline double sorted_precision_at(const std::vector<std::pair<double, bool>>& sorted, std::size_t k,
-                                  std::size_t skip) {
+// One candidate of a query in the search: its distance, whether it is relevant, and its item.
+struct SearchCandidate {
+  double distance = 0.0;
+  bool relevant = false;
+  std::size_t item = 0;
+};
+
+// Tie-aware P@k (eval/metrics.hpp, straddling_precision) of candidates sorted by distance,
+// without candidate `skip` (an index into `sorted`; sorted.size() for none). It stops at the
+// tie group that reaches rank k.
+inline double sorted_precision_at(const std::vector<SearchCandidate>& sorted, std::size_t k, std::size_t skip) {
   std::size_t before = 0, relevant_before = 0;
   for (std::size_t g = 0; g < sorted.size();) {
     std::size_t end = g, t = 0, r = 0;
-    for (; end < sorted.size() && sorted[end].first == sorted[g].first; ++end) {
+    for (; end < sorted.size() && sorted[end].distance == sorted[g].distance; ++end) {
       if (end == skip) continue;
       ++t;
-      r += sorted[end].second ? 1u : 0u;
+      r += sorted[end].relevant ? 1u : 0u;
     }
-    if (t > 0 && k <= before + t) {
-      const double inside = static_cast<double>(r) * static_cast<double>(k - before) / static_cast<double>(t);
-      return (static_cast<double>(relevant_before) + inside) / static_cast<double>(k);
-    }
+    if (t > 0 && k <= before + t) return straddling_precision(before, relevant_before, t, r, k);
     before += t;
     relevant_before += r;
     g = end;
@@ -48,34 +52,27 @@ inline WeightScores weight_scores(std::size_t n, const std::vector<double>& d, s
   WeightScores out;
   out.without.assign(n, 0.0);
   std::vector<double> own(n, 0.0);
-  std::vector<std::pair<double, bool>> items;
-  std::vector<std::size_t> index;
+  std::vector<SearchCandidate> sorted;
   for (std::size_t r = 0; r < n; ++r) {
     if (labels[r] < 0) continue;
-    items.clear();
-    index.clear();
+    sorted.clear();
     for (std::size_t j = 0; j < n; ++j) {
       if (j == r || (!groups.empty() && groups[j] == groups[r])) continue;
       const double v = d[r * n + j];
       if (std::isnan(v)) throw error("learn_channel_weights: a distance is NaN");
-      items.emplace_back(v, labels[j] == labels[r]);
-      index.push_back(j);
+      sorted.push_back({v, labels[j] == labels[r], j});
     }
-    std::vector<std::size_t> order(items.size());
-    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::stable_sort(order.begin(), order.end(),
-                     [&](std::size_t a, std::size_t b) { return items[a].first < items[b].first; });
-    std::vector<std::pair<double, bool>> sorted(items.size());
-    for (std::size_t i = 0; i < order.size(); ++i) sorted[i] = items[order[i]];
+    std::stable_sort(sorted.begin(), sorted.end(),
+                     [](const SearchCandidate& a, const SearchCandidate& b) { return a.distance < b.distance; });
     const double base = sorted_precision_at(sorted, k, sorted.size());
     own[r] = base;
     out.all += base;
     // Removing a candidate changes this query's P@k only if it lies in a tie group that reaches
     // into the top k: at a distance no larger than the k-th candidate's.
     if (sorted.empty()) continue;
-    const double edge = sorted[(std::min)(k, sorted.size()) - 1].first;
-    for (std::size_t i = 0; i < sorted.size() && sorted[i].first <= edge; ++i) {
-      out.without[index[order[i]]] += sorted_precision_at(sorted, k, i) - base;
+    const double edge = sorted[(std::min)(k, sorted.size()) - 1].distance;
+    for (std::size_t i = 0; i < sorted.size() && sorted[i].distance <= edge; ++i) {
+      out.without[sorted[i].item] += sorted_precision_at(sorted, k, i) - base;
     }
   }
   for (std::size_t q = 0; q < n; ++q) out.without[q] += out.all - own[q];
